@@ -189,6 +189,28 @@ def test_detect_cycle_first_nearest_and_error():
         analysis.detect_cycle(t, np.full_like(t, -0.4))
 
 
+@pytest.mark.parametrize("kind", ["walk", "plateaus", "noisy sine"])
+def test_find_peaks_picks_the_peaks_scipy_picks(kind):
+    """`swimlib.analysis.peaks.find_peaks` avoids importing scipy.signal; SciPy's find_peaks (distance, prominence)
+    is the oracle, over 400 random signals each: random walks, integer signals full of plateaus, noisy sines."""
+    from scipy.signal import find_peaks as scipy_peaks, peak_prominences
+
+    from swimlib.analysis.peaks import find_peaks, prominences
+    rng = np.random.default_rng(["walk", "plateaus", "noisy sine"].index(kind))
+    for _ in range(400):
+        n = int(rng.integers(1, 200))
+        x = {"walk": lambda: rng.normal(size=n).cumsum(), "plateaus": lambda: np.round(3 * rng.normal(size=n)),
+             "noisy sine": lambda: np.sin(np.arange(n) / rng.uniform(1, 10)) + 0.1 * rng.normal(size=n)}[kind]()
+        options = {}
+        if rng.random() < 0.7:
+            options["distance"] = float(rng.uniform(1, 30))
+        if rng.random() < 0.7:
+            options["prominence"] = float(rng.uniform(0, 3))
+        expected, _ = scipy_peaks(x, **options)
+        np.testing.assert_array_equal(find_peaks(x, **options), expected)
+        np.testing.assert_allclose(prominences(x, expected), peak_prominences(x, expected)[0], rtol=1e-15)
+
+
 def test_vertical_extrema_of_noisy_kick():
     t = np.arange(0, 2 * T_CYCLE, 0.01)
     period = T_CYCLE / 3

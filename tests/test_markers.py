@@ -323,6 +323,36 @@ def test_effective_cutoff_is_the_minus_3db_point_of_the_two_passes():
     assert f_eff < design
 
 
+@pytest.mark.parametrize("n", [2, 5, 9, 10, 240, 2000])
+@pytest.mark.parametrize("cutoff", [0.5, 6.0, 12.3, 44.9])
+def test_lowpass_gives_scipy_filtfilt_numbers(n, cutoff):
+    """`lowpass` avoids importing scipy.signal; SciPy's butter + filtfilt (padding 9 samples, or n - 1 for short runs)
+    is the oracle. Achieved: 5e-13 of the signal's scale in the worst case (0.5 Hz at 100 Hz, poles next to 1)."""
+    from scipy.signal import butter, filtfilt, lfilter_zi
+    rate = 100.0
+    x = np.random.default_rng(n).normal(size=(n, 3, 3)).cumsum(axis=0)
+    b, a = butter(2, cutoff, fs=rate)
+    design_b, design_a, design_zi = mk.filtering._design(cutoff, rate)
+    np.testing.assert_allclose(design_b, b, rtol=1e-13)
+    np.testing.assert_allclose(design_a, a, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(design_zi, lfilter_zi(b, a), rtol=1e-12)
+    expected = filtfilt(b, a, x, axis=0, padlen=min(9, n - 1))
+    assert np.abs(mk.lowpass(x, cutoff, rate) - expected).max() <= 1e-12 * np.abs(expected).max()
+    along_1 = mk.lowpass(np.moveaxis(x, 0, 1), cutoff, rate, axis=1)
+    assert np.abs(np.moveaxis(along_1, 1, 0) - expected).max() <= 1e-12 * np.abs(expected).max()
+
+
+def test_lowpass_of_a_single_sample_is_the_sample():
+    np.testing.assert_array_equal(mk.lowpass(np.array([[1.0, 2.0, 3.0]]), 6.0, 100.0), [[1.0, 2.0, 3.0]])
+
+
+def test_residual_analysis_equals_the_residual_of_each_lowpass():
+    rate, grid = 100.0, np.array([1.0, 4.0, 20.0])
+    x = np.random.default_rng(3).normal(size=(300, 6)).cumsum(axis=0)
+    expected = [np.sqrt(np.mean((x - mk.lowpass(x, fc, rate)) ** 2, axis=0)) for fc in grid]
+    np.testing.assert_allclose(mk.residual_analysis(x, rate, grid, pooled=False), expected, rtol=1e-12)
+
+
 def test_lowpass_has_no_lag():
     rate = 100.0
     t = np.arange(500) / rate

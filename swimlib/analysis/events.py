@@ -8,6 +8,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from swimlib.analysis.conventions import PHASES, SIDES
+from swimlib.analysis.peaks import find_peaks
 from swimlib.errors import TrialError
 
 
@@ -136,15 +137,13 @@ def vertical_extrema(time, z, min_prominence_m: float = 0.03, min_separation_s: 
     """Tops (local maxima) and bottoms (local minima) of a vertical position, e.g. the foot during the kick.
 
     The signal is smoothed with a centred moving average of ``smooth_s`` (noise), extrema are found with
-    ``scipy.signal.find_peaks`` (prominence >= ``min_prominence_m``, separation >= ``min_separation_s``) and
+    `swimlib.analysis.peaks.find_peaks` (SciPy's rule: prominence >= ``min_prominence_m``, separation >= ``min_separation_s``) and
     refined by a parabola to sub-frame times. Thesis Table 5-1 ("foot reaches top/bottom of sweep").
 
     Returns
     -------
     dict with "tops" and "bottoms": sorted times (s), and "top_z", "bottom_z": the (smoothed) heights (m).
     """
-    from scipy.signal import find_peaks
-
     time, z = _check_time(time, z, "vertical_extrema")
     dt = float(np.median(np.diff(time)))
     window = max(1, int(round(smooth_s / dt)) | 1)
@@ -152,7 +151,7 @@ def vertical_extrema(time, z, min_prominence_m: float = 0.03, min_separation_s: 
     distance = max(1, int(round(min_separation_s / dt)))
     out = {}
     for key, sign in (("tops", 1.0), ("bottoms", -1.0)):
-        idx, _ = find_peaks(sign * zs, prominence=min_prominence_m, distance=distance)
+        idx = find_peaks(sign * zs, prominence=min_prominence_m, distance=distance)
         out[key] = np.array([_refine_extremum(time, sign * zs, k) for k in idx])
         out[key[:-1] + "_z"] = zs[idx]
     return {"tops": out["tops"], "bottoms": out["bottoms"], "top_z": out["top_z"], "bottom_z": out["bottom_z"]}

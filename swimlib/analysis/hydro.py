@@ -6,6 +6,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from swimlib.analysis.peaks import find_peaks
 from swimlib.analysis.tables import reported_value
 
 #: right lower-limb bodies of the thesis' Fig. 6-7
@@ -57,10 +58,8 @@ def limb_force_peaks(force_total, force_buoyancy, bodies: Sequence[str], pct, li
 def largest_peaks(signal, pct, n: int = 3, per_cycle: int = 6):
     """The ``n`` largest local maxima (value, % of cycle) in time order, peaks at least 1/``per_cycle`` of the cycle
     apart."""
-    from scipy.signal import find_peaks
-
     signal = np.asarray(signal, float)
-    peaks, _ = find_peaks(signal, distance=max(1, len(signal) // per_cycle))
+    peaks = find_peaks(signal, distance=max(1, len(signal) // per_cycle))
     top = np.sort(peaks[np.argsort(signal[peaks])[-n:]])
     return [(float(signal[i]), float(pct[i])) for i in top]
 

@@ -9,6 +9,7 @@ import numpy as np
 from swimlib.analysis.angles import lower_limb_angles
 from swimlib.analysis.conventions import LOWER_LIMB_JOINTS, SIDES, TORQUE_SENSE
 from swimlib.analysis.events import Cycle, cycle_pct, to_cycle_pct  # noqa: F401
+from swimlib.analysis.peaks import find_peaks
 from swimlib.analysis.roll import hip_roll, shoulder_roll
 from swimlib.errors import TrialError
 
@@ -138,9 +139,7 @@ def rms_error(estimate, reference, axis=0, angular_deg: bool = False):
 
 def minima_pct(signal, pct, prominence: float):
     """The % of cycle of the local minima of ``signal`` that stand out by at least ``prominence`` (signal units)."""
-    from scipy.signal import find_peaks
-
-    index, _ = find_peaks(-np.asarray(signal, float), prominence=prominence)
+    index = find_peaks(-np.asarray(signal, float), prominence=prominence)
     return np.asarray(pct, float)[index]
 
 

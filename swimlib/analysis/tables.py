@@ -8,15 +8,16 @@ from typing import Mapping, Sequence
 
 def write_table_csv(rows: Sequence[Mapping], path, columns: Sequence[str] | None = None, digits: int = 4) -> Path:
     """Write a list of dict rows (events table, peak table, phase summary) as CSV, floats rounded to ``digits``
-    (pandas; the format of Python's csv module: minimal quoting, CRLF line ends)."""
-    import pandas as pd
-
+    (Python's csv module: minimal quoting, CRLF line ends; read back with `pandas.read_csv`). The run's stage 2
+    writes ``events.csv`` with it, so `python -m swimlib run` does not import pandas (about 0.3 s)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = list(columns or (rows[0].keys() if rows else []))
-    table = pd.DataFrame([[row[c] for c in columns] for row in rows], columns=columns, dtype=object)
-    table = table.map(lambda v: round(v, digits) if isinstance(v, float) else v)  # noqa: E731
-    table.to_csv(path, index=False, lineterminator="\r\n")
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        writer.writerows([[round(v, digits) if isinstance(v, float) else v for v in (row[c] for c in columns)]
+                          for row in rows])
     return path
 
 

@@ -45,40 +45,70 @@ def _check_cutoff(cutoff_hz, rate_hz):
 def lowpass(signal, cutoff_hz, rate_hz, axis=0):
     """Zero-lag 2nd-order Butterworth low-pass along `axis` (design cut-off ``cutoff_hz``; effective order 4).
 
+    The same numbers as ``scipy.signal.filtfilt(*scipy.signal.butter(2, cutoff_hz, fs=rate_hz), signal,
+    axis=axis)`` (odd extension of 9 samples, initial states from ``lfilter_zi``; `tests/test_markers.py` checks this
+    to 1e-12), without importing scipy.signal: with SciPy 1.17 that import alone takes about 1 s, more than the whole
+    of stage 1.
+
     The signal must not contain NaN (fill gaps first; `filter_trial` filters each valid run separately).
-    Runs shorter than filtfilt's padding (7 samples) are returned unchanged.
+    A single sample is returned unchanged; runs of up to 9 samples are padded by n - 1.
     """
     _check_cutoff(cutoff_hz, rate_hz)
-    x = np.asarray(signal, dtype=float)
-    b, a, zi = _design(float(cutoff_hz), float(rate_hz))
-    n = x.shape[axis]
-    padlen = min(3 * max(len(a), len(b)), n - 1)
-    if padlen < 1:
-        return x.copy()
-    return np.moveaxis(_filtfilt(b, a, zi, np.moveaxis(x, axis, 0), padlen), 0, axis)
+    x = np.moveaxis(np.asarray(signal, dtype=float), axis, 0)
+    if x.shape[0] < 2:
+        return np.moveaxis(x.copy(), 0, axis)
+    ext, edge = _odd_extension(x.reshape(x.shape[0], -1))
+    y = _filtfilt_extended(ext, _design(float(cutoff_hz), float(rate_hz)))[edge:-edge]
+    return np.moveaxis(y.reshape(x.shape), 0, axis)
 
 
-def _filtfilt(b, a, zi, x, edge):
-    """``scipy.signal.filtfilt(b, a, x, axis=0, padtype="odd", padlen=edge)`` with the initial state
-    ``zi = lfilter_zi(b, a)`` designed once per cut-off (filtfilt solves for it on every call: a third of the
-    residual analysis' time): the same odd extension, the same two ``lfilter`` passes, the same numbers."""
+def _odd_extension(x):
+    """filtfilt's default padding of a (n, k) signal: 9 samples (3 x the number of coefficients), at most n - 1,
+    reflected through each end point."""
+    edge = min(3 * (ORDER + 1), x.shape[0] - 1)
     ext = np.concatenate((2 * x[:1] - x[edge:0:-1], x, 2 * x[-1:] - x[-2:-(edge + 2):-1]), axis=0)
-    zi = zi.reshape((zi.size,) + (1,) * (x.ndim - 1))
-    from scipy.signal import lfilter          # imported where used: scipy.signal costs ~0.5-1 s
+    return ext, edge
 
-    y, _ = lfilter(b, a, ext, axis=0, zi=zi * ext[:1])
-    y, _ = lfilter(b, a, y[::-1], axis=0, zi=zi * y[-1:])
-    return y[::-1][edge:-edge]
+
+def _filtfilt_extended(ext, design):
+    """The forward and the backward pass of ``scipy.signal.filtfilt`` over an already padded (n, k) signal.
+
+    Each pass is the recursion y[i] + a_1 y[i-1] + a_2 y[i-2] = b_0 x[i] + b_1 x[i-1] + b_2 x[i-2] started from the
+    steady state ``zi * x[0]`` of ``lfilter_zi``, solved as the unit lower-triangular banded system it is (LAPACK
+    ``dtbtrs``: forward substitution, all columns at once).
+    """
+    y = _one_pass(ext, *design)
+    return _one_pass(y[::-1], *design)[::-1]
+
+
+def _one_pass(x, b, a, zi):
+    from scipy.linalg.lapack import dtbtrs     # scipy.linalg is loaded by every stage anyway
+
+    rhs = b[0] * x
+    rhs[1:] += b[1] * x[:-1]
+    rhs[2:] += b[2] * x[:-2]
+    rhs[0] += zi[0] * x[0]                     # transposed direct form II: state 0 enters y[0], state 1 enters y[1]
+    rhs[1] += zi[1] * x[0]
+    band = np.empty((3, x.shape[0]))           # LAPACK lower band storage: diagonal, first and second subdiagonal
+    band[0], band[1], band[2] = 1.0, a[1], a[2]
+    y, info = dtbtrs(band, rhs, uplo="L", diag="U")
+    if info != 0:
+        raise FloatingPointError(f"lowpass: the triangular solve failed (LAPACK dtbtrs info {info})")
+    return y
 
 
 @lru_cache(maxsize=1024)
 def _design(cutoff_hz: float, rate_hz: float):
-    """``butter(2, cutoff_hz, fs=rate_hz)`` coefficients and their ``lfilter_zi``, designed once per cut-off (the
-    residual analysis asks for the same grid for every marker)."""
-    from scipy.signal import butter, lfilter_zi
-
-    b, a = butter(ORDER, cutoff_hz, btype="low", fs=rate_hz)
-    zi = lfilter_zi(b, a)
+    """2nd-order Butterworth low-pass coefficients, ``scipy.signal.butter(2, cutoff_hz, fs=rate_hz)`` (the bilinear
+    transform with pre-warping; Winter 2009, Section 3.4.4.2), and ``scipy.signal.lfilter_zi(b, a)``, the initial state
+    of a unit step; designed once per cut-off (the residual analysis asks for the same grid for every marker)."""
+    w = np.tan(np.pi * cutoff_hz / rate_hz)
+    k1, k2 = np.sqrt(2.0) * w, w * w
+    norm = 1.0 + k1 + k2
+    b = np.array([k2, 2.0 * k2, k2]) / norm
+    a = np.array([1.0, 2.0 * (k2 - 1.0) / norm, (1.0 - k1 + k2) / norm])
+    companion_t = np.array([[-a[1], 1.0], [-a[2], 0.0]])      # transpose of the companion matrix of a
+    zi = np.linalg.solve(np.eye(2) - companion_t, b[1:] - a[1:] * b[0])
     for array in (b, a, zi):
         array.setflags(write=False)
     return b, a, zi
@@ -123,9 +153,13 @@ def residual_analysis(signal, rate_hz, cutoffs=None, pooled=True):
         raise TrialError("residual_analysis: the signal contains NaN; fill gaps or pass one valid run.")
     cutoffs = default_cutoffs(rate_hz) if cutoffs is None else np.asarray(cutoffs, float)
     flat = x.reshape(x.shape[0], -1)
-    res = np.empty((cutoffs.size, flat.shape[1]))
-    for i, fc in enumerate(cutoffs):
-        res[i] = np.sqrt(np.mean((flat - lowpass(flat, fc, rate_hz)) ** 2, axis=0))
+    res = np.zeros((cutoffs.size, flat.shape[1]))
+    if flat.shape[0] >= 2:
+        ext, edge = _odd_extension(flat)              # the same padding for every cut-off: built once
+        for i, fc in enumerate(cutoffs):
+            _check_cutoff(fc, rate_hz)
+            smooth = _filtfilt_extended(ext, _design(float(fc), float(rate_hz)))[edge:-edge]
+            res[i] = np.sqrt(np.mean((flat - smooth) ** 2, axis=0))
     if pooled:
         res = np.sqrt(np.mean(res ** 2, axis=1))
     elif x.ndim == 1:
