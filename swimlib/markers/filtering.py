@@ -58,7 +58,7 @@ def lowpass(signal, cutoff_hz, rate_hz, axis=0):
     if x.shape[0] < 2:
         return np.moveaxis(x.copy(), 0, axis)
     ext, edge = _odd_extension(x.reshape(x.shape[0], -1))
-    y = _filtfilt_extended(ext, _design(float(cutoff_hz), float(rate_hz)))[edge:-edge]
+    y = _filtfilt_bank(ext, [_design(float(cutoff_hz), float(rate_hz))])[0, edge:-edge]
     return np.moveaxis(y.reshape(x.shape), 0, axis)
 
 
@@ -70,31 +70,60 @@ def _odd_extension(x):
     return ext, edge
 
 
-def _filtfilt_extended(ext, design):
-    """The forward and the backward pass of ``scipy.signal.filtfilt`` over an already padded (n, k) signal.
+#: samples x columns x designs solved in one LAPACK call by `_filtfilt_bank` (16 MB of float64)
+_BANK_ELEMENTS = 2_000_000
 
-    Each pass is the recursion y[i] + a_1 y[i-1] + a_2 y[i-2] = b_0 x[i] + b_1 x[i-1] + b_2 x[i-2] started from the
-    steady state ``zi * x[0]`` of ``lfilter_zi``, solved as the unit lower-triangular banded system it is (LAPACK
-    ``dtbtrs``: forward substitution, all columns at once).
+
+def _filtfilt_bank(ext, designs):
+    """``scipy.signal.filtfilt`` of an already padded (n, k) signal with each of ``designs`` -> (len(designs), n, k).
+
+    Each pass is, per design, the recursion y[i] + a_1 y[i-1] + a_2 y[i-2] = b_0 (x[i] + 2 x[i-1] + x[i-2]) (the
+    Butterworth numerator is b_0 (1, 2, 1)) started from the steady state ``zi * x[0]`` of ``lfilter_zi``: a unit
+    lower-triangular banded system. The systems of all designs are stacked into one block-diagonal band and solved by
+    LAPACK's ``dtbtrs`` (forward substitution, every column at once), so the residual analysis' 90 cut-offs cost two
+    LAPACK calls, not 180 filter calls.
     """
-    y = _one_pass(ext, *design)
-    return _one_pass(y[::-1], *design)[::-1]
+    n, k = ext.shape
+    per_call = max(1, _BANK_ELEMENTS // max(1, n * k))
+    out = np.empty((len(designs), n, k))
+    signal = np.ascontiguousarray(ext.T)[:, None, :]     # (k, 1, n): samples last, LAPACK's column order
+    numerator = _numerator(signal)                       # the forward pass' right-hand side, the same for all designs
+    for start in range(0, len(designs), per_call):
+        chunk = designs[start:start + per_call]
+        b0, a1, a2, z0, z1 = (np.array([d[i][j] for d in chunk]) for i, j in ((0, 0), (1, 1), (1, 2), (2, 0), (2, 1)))
+        band = np.zeros((3, len(chunk), n))              # LAPACK lower band storage: diagonal, two subdiagonals;
+        band[0] = 1.0                                    # no coupling from one design's block into the next
+        band[1, :, :n - 1] = a1[:, None]
+        band[2, :, :n - 2] = a2[:, None]
+        band = band.reshape(3, -1)
+        forward = _solve_pass(b0[:, None] * numerator, signal[:, :, 0], z0, z1, band)[:, :, ::-1]
+        rhs = _numerator(forward)
+        rhs *= b0[:, None]
+        backward = _solve_pass(rhs, forward[:, :, 0], z0, z1, band)[:, :, ::-1]
+        out[start:start + len(chunk)] = backward.transpose(1, 2, 0)
+    return out
 
 
-def _one_pass(x, b, a, zi):
+def _numerator(x):
+    """x[i] + 2 x[i-1] + x[i-2] along the last axis (samples before the start count as 0), contiguous."""
+    out = np.array(x, order="C")
+    out[..., 1:] += 2.0 * x[..., :-1]
+    out[..., 2:] += x[..., :-2]
+    return out
+
+
+def _solve_pass(rhs, first, z0, z1, band):
+    """Solve the stacked recursions for ``rhs`` (k, m, n), C-contiguous: for LAPACK a Fortran-ordered
+    (m * n, k) right-hand side, solved in place."""
     from scipy.linalg.lapack import dtbtrs     # scipy.linalg is loaded by every stage anyway
 
-    rhs = b[0] * x
-    rhs[1:] += b[1] * x[:-1]
-    rhs[2:] += b[2] * x[:-2]
-    rhs[0] += zi[0] * x[0]                     # transposed direct form II: state 0 enters y[0], state 1 enters y[1]
-    rhs[1] += zi[1] * x[0]
-    band = np.empty((3, x.shape[0]))           # LAPACK lower band storage: diagonal, first and second subdiagonal
-    band[0], band[1], band[2] = 1.0, a[1], a[2]
-    y, info = dtbtrs(band, rhs, uplo="L", diag="U")
+    k, m, n = rhs.shape
+    rhs[:, :, 0] += z0 * first                  # transposed direct form II: state 0 enters y[0], state 1 y[1]
+    rhs[:, :, 1] += z1 * first
+    y, info = dtbtrs(band, rhs.reshape(k, m * n).T, uplo="L", diag="U", overwrite_b=1)
     if info != 0:
         raise FloatingPointError(f"lowpass: the triangular solve failed (LAPACK dtbtrs info {info})")
-    return y
+    return y.T.reshape(k, m, n)
 
 
 @lru_cache(maxsize=1024)
@@ -155,11 +184,11 @@ def residual_analysis(signal, rate_hz, cutoffs=None, pooled=True):
     flat = x.reshape(x.shape[0], -1)
     res = np.zeros((cutoffs.size, flat.shape[1]))
     if flat.shape[0] >= 2:
-        ext, edge = _odd_extension(flat)              # the same padding for every cut-off: built once
-        for i, fc in enumerate(cutoffs):
+        for fc in cutoffs:
             _check_cutoff(fc, rate_hz)
-            smooth = _filtfilt_extended(ext, _design(float(fc), float(rate_hz)))[edge:-edge]
-            res[i] = np.sqrt(np.mean((flat - smooth) ** 2, axis=0))
+        ext, edge = _odd_extension(flat)              # the same padding for every cut-off: built once
+        smooth = _filtfilt_bank(ext, [_design(float(fc), float(rate_hz)) for fc in cutoffs])[:, edge:-edge]
+        res[:] = np.sqrt(np.mean((flat - smooth) ** 2, axis=1))
     if pooled:
         res = np.sqrt(np.mean(res ** 2, axis=1))
     elif x.ndim == 1:

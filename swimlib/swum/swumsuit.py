@@ -72,6 +72,14 @@ def _num(x) -> str:
     return repr(x)
 
 
+def _nums(values) -> list:
+    """`_num` of every value of a float array, checked and converted at once (a joint_motion.dat holds ~17,000)."""
+    values = np.asarray(values, dtype=float)
+    if not np.isfinite(values).all():
+        raise ModelError(f"Swumsuit files take finite numbers only, got {values[~np.isfinite(values)][0]!r}.")
+    return [repr(v) for v in values.tolist()]
+
+
 def _parse_float(token: str, path, line_no: int, what: str) -> float:
     try:
         value = float(token.replace("D", "E").replace("d", "e"))
@@ -294,7 +302,7 @@ def write_joint_motion(path, motion: JointMotion) -> Path:
     out = [f" {motion.n_frames}"]
     for b, a, values in zip(motion.body_ids, motion.axis_codes, motion.angles_deg):
         out.append(f" {int(b)} {int(a)}")
-        out += ["  " + _num(v) for v in values]
+        out += ["  " + text for text in _nums(values)]
     out.append("0 0")
     path.write_text("\n".join(out) + "\n")
     return path
@@ -386,7 +394,7 @@ def read_series(path) -> np.ndarray:
 def write_series(path, values) -> Path:
     path = Path(path)
     values = np.asarray(values, dtype=float).reshape(-1)
-    path.write_text("\n".join(" " + _num(v) for v in values) + "\n")
+    path.write_text("\n".join(" " + text for text in _nums(values)) + "\n")
     return path
 
 
