@@ -347,12 +347,33 @@ def sample_columns(ctx: Context, values: dict, rng: np.random.Generator | None =
     return pipeline.joint_load_columns(system, loads, ctx.times, ctx.pct)
 
 
+#: the Context of the last study in this process: the chunks that run here (all of them without workers) read the
+#: run folder once, not once each
+_SHARED = {}
+
+
+def shared_context(cfg: dict, run_dir) -> Context:
+    """``Context(cfg, run_dir)``, built once per process for the same configuration and the same stage results
+    (the four stage manifests, which hold the hashes of every stage file)."""
+    run_dir = Path(run_dir)
+    key = (json.dumps(cfg, sort_keys=True, default=str), str(run_dir.resolve()),
+           tuple(_text_or_none(run_dir / pipeline.manifest_name(stage)) for stage in pipeline.STAGES))
+    if _SHARED.get("key") != key:
+        _SHARED.clear()
+        _SHARED.update(key=key, context=Context(cfg, run_dir))
+    return _SHARED["context"]
+
+
+def _text_or_none(path: Path):
+    return path.read_text() if path.is_file() else None
+
+
 def evaluate_chunk(cfg: dict, run_dir: str, names, rows, indices, seed: int, noise: bool) -> dict:
     """Evaluate the samples ``indices`` (parameter rows ``rows``) on one worker.
 
     Returns ``{"indices": [...], "loads": (n, n_columns, n_frames), "columns": [...], "lost": {index: error}}``;
     a sample that raises is lost alone."""
-    ctx = Context(cfg, run_dir)
+    ctx = shared_context(cfg, run_dir)
     done, results, lost, columns = [], [], {}, None
     for k, row in zip(indices, rows):
         try:
@@ -381,9 +402,16 @@ def peak_of(column: str, values: np.ndarray) -> np.ndarray:
 
 
 def _ranks(x: np.ndarray) -> np.ndarray:
-    from scipy.stats import rankdata
-
-    return rankdata(x, axis=0)
+    """Ranks 1..n of a 1-D sample, ties given their average rank: ``scipy.stats.rankdata(x)`` (the tests compare
+    both), without importing scipy.stats (about 0.7 s, as long as a third of notebook 06's study)."""
+    x = np.asarray(x, dtype=float)
+    order = np.argsort(x, kind="stable")
+    ordered = x[order]
+    starts = np.flatnonzero(np.concatenate(([True], ordered[1:] != ordered[:-1])))   # first of each run of ties
+    counts = np.diff(np.append(starts, x.size))
+    ranks = np.empty(x.size)
+    ranks[order] = np.repeat(starts + (counts + 1) / 2.0, counts)
+    return ranks
 
 
 def sensitivity(params, values: np.ndarray, p2p: np.ndarray) -> dict:

@@ -106,6 +106,23 @@ def test_the_noise_level_is_the_rms_of_raw_minus_processed():
     np.testing.assert_allclose(level, [0.001, 0.002, 0.0005], rtol=0.05)
 
 
+def test_ranks_are_scipy_rankdata_ranks_ties_averaged():
+    from scipy.stats import rankdata
+    rng = np.random.default_rng(5)
+    for x in (rng.normal(size=40), np.round(rng.normal(size=40)), np.zeros(5), np.array([3.0]), np.arange(6.0)[::-1]):
+        np.testing.assert_array_equal(unc._ranks(x), rankdata(x))
+
+
+def test_the_chunks_of_a_process_share_one_context_until_a_stage_changes(cfg, run_dir):
+    first = unc.shared_context(cfg, run_dir)
+    assert unc.shared_context(cfg, run_dir) is first
+    assert unc.shared_context(dict(cfg, Ca=cfg["Ca"] + 0.1), run_dir) is not first       # another configuration
+    again = unc.shared_context(cfg, run_dir)
+    manifest = run_dir / pipeline.manifest_name("hydrodynamics")
+    manifest.write_text(manifest.read_text().replace("{", '{"edited": 1, ', 1))       # another stage result
+    assert unc.shared_context(cfg, run_dir) is not again
+
+
 def test_the_study_files_follow_the_contract(cfg, run_dir):
     doc = unc.run_study(cfg, run_dir, samples=6, seed=5, vary=["fluid", "markers"], workers=1, progress=None)
     saved = json.loads((run_dir / "uncertainty.json").read_text())
