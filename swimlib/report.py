@@ -34,6 +34,16 @@ KERNEL_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THRE
 KERNEL_MPLBACKEND = "module://matplotlib_inline.backend_inline"
 
 
+def kernel_env(base=None) -> dict:
+    """The environment of a report kernel: ``base`` (default this process') with :data:`KERNEL_ENV` where unset and
+    the inline backend."""
+    env = dict(base or os.environ)
+    for key, value in KERNEL_ENV.items():
+        env.setdefault(key, value)
+    env["MPLBACKEND"] = KERNEL_MPLBACKEND
+    return env
+
+
 class ReportKernelManager(AsyncKernelManager):
     """The kernel manager of report rendering. Its kernels get :data:`KERNEL_ENV` (unless set) and draw inline
     (:data:`KERNEL_MPLBACKEND`). Quiet, for two reasons that are not the user's business:
@@ -54,12 +64,18 @@ class ReportKernelManager(AsyncKernelManager):
     def _transport_encryption_default(self):
         return "auto"
 
+    #: a :class:`swimlib.forkserver.ForkServer` to fork the kernels from (set on the subclass :func:`render` makes)
+    fork_server = None
+
     async def _async_pre_start_kernel(self, **kw):
-        env = dict(kw.get("env") or os.environ)
-        for key, value in KERNEL_ENV.items():
-            env.setdefault(key, value)
-        env["MPLBACKEND"] = KERNEL_MPLBACKEND
-        return await super()._async_pre_start_kernel(**dict(kw, env=env))
+        if self.provisioner is None and self.fork_server is not None:
+            import uuid
+
+            from swimlib import forkserver
+
+            self.kernel_id = self.kernel_id or kw.pop("kernel_id", None) or str(uuid.uuid4())
+            self.provisioner = forkserver.provisioner(self.fork_server, self.kernel_id, self.kernel_spec, self)
+        return await super()._async_pre_start_kernel(**dict(kw, env=kernel_env(kw.get("env"))))
 
     async def _async_interrupt_kernel(self):
         if self.shutting_down:          # set by shutdown_kernel before it interrupts: nothing is left to interrupt
@@ -92,8 +108,9 @@ def _to_html(nb_file: Path, exporter=None) -> None:
     nb_file.with_suffix(".html").write_text(body)
 
 
-def _execute(nb: Path, out: Path, run_cfg: dict, work: Path) -> float:
-    """Run one notebook with papermill into ``out``; returns the seconds it took."""
+def _execute(nb: Path, out: Path, run_cfg: dict, work: Path, manager=ReportKernelManager) -> float:
+    """Run one notebook with papermill into ``out`` (kernel manager class ``manager``); returns the seconds it
+    took."""
     import papermill
 
     t0 = time.perf_counter()
@@ -101,7 +118,7 @@ def _execute(nb: Path, out: Path, run_cfg: dict, work: Path) -> float:
         # saved when it ends (and on an error), not after every cell: each save re-encodes the whole notebook
         papermill.execute_notebook(str(nb), str(out), parameters={"config": run_cfg, "run_dir": str(work)},
                                    cwd=str(work), progress_bar=False, kernel_name="python3",
-                                   kernel_manager_class=ReportKernelManager, request_save_on_cell_execute=False,
+                                   kernel_manager_class=manager, request_save_on_cell_execute=False,
                                    shutdown_kernel="immediate")
     except Exception as exc:  # noqa: BLE001 - papermill wraps any cell error
         target = Path(run_cfg["run_dir"])
@@ -193,6 +210,27 @@ def _adopt_previous(run_cfg: dict, previous: Path, work: Path) -> list:
     return taken
 
 
+@contextlib.contextmanager
+def _report_kernels():
+    """The kernel manager class of one report: kernels forked from a :class:`swimlib.forkserver.ForkServer` that
+    preloads the notebooks' imports while this process imports papermill and runs the stages (each kernel then skips
+    about 1.5 s of CPU), or started the normal way where forking is not available or turned off."""
+    from swimlib import forkserver
+
+    server = None
+    if forkserver.available():
+        try:
+            server = forkserver.ForkServer(env=kernel_env())
+        except OSError as exc:
+            logger.warning("no kernel fork server (%s): kernels start the normal way", exc)
+    try:
+        yield (ReportKernelManager if server is None else
+               type("ForkedReportKernelManager", (ReportKernelManager,), {"fork_server": server}))
+    finally:
+        if server is not None:
+            server.close()
+
+
 def render(cfg: dict, reports_dir=REPORTS_DIR, notebook_dir=NOTEBOOK_DIR, workers: int | None = None,
            reuse: bool = True) -> Path:
     """Execute every notebook for one resolved configuration; return the report folder.
@@ -224,62 +262,62 @@ def render(cfg: dict, reports_dir=REPORTS_DIR, notebook_dir=NOTEBOOK_DIR, worker
         needs[nb] = (stage, seconds)
     run_cfg = dict(cfg, run_dir=str(target))          # recorded as where the results end up
     started = time.perf_counter()
-    with _without_unused_format_checker():
-        import nbconvert  # noqa: F401 - imported once here, not in the threads
-        import papermill  # noqa: F401
-    # the one folder helper of run folders and stages: the report replaces the previous one only when every
-    # notebook succeeded; a failed attempt is kept as <name>.failed for reading
-    with runfolder.staged(target, keep_failed=True) as work:
-        config_mod.save(run_cfg, work / "config.json")
-        if reuse:
-            taken = _adopt_previous(run_cfg, target, work)
-            if taken:
-                logger.info("[%s] taken from the previous report: %s", cfg["name"], ", ".join(taken))
-        html = _HtmlWriter()
-        stage_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swimlib-stages")
-        pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="swimlib-notebook")
-        bar = progress(None, desc=f"report {cfg['name']}", total=len(nbs), unit="notebook")
-        try:
-            stages = iter(pipeline.STAGES)
-            stage = next(stages)
-            running = {stage_pool.submit(pipeline.ensure, stage, run_cfg, work): stage}
-            waiting, finished = list(nbs), 0
-            stages_done = False
-            while waiting or running:
-                ready = [nb for nb in waiting if needs[nb][0] is None or stages_done]
-                free = workers - sum(1 for what in running.values() if not isinstance(what, str))
-                for nb in sorted(ready, key=lambda nb: -needs[nb][1])[:max(free, 0)]:   # longest first
-                    waiting.remove(nb)
-                    running[pool.submit(_execute, nb, work / nb.name, run_cfg, work)] = nb
-                done, _ = wait(running, return_when=FIRST_COMPLETED)    # a stage runs while notebooks wait
-                for job in done:
-                    what = running.pop(job)
-                    if isinstance(what, str):                                  # a stage
-                        try:
-                            job.result()
-                        except SwimlibError as exc:
-                            raise ReportError(
-                                f"stage '{what}' of the pipeline failed before the notebooks that need it ran "
-                                f"({', '.join(nb.stem for nb in waiting) or 'none left'}): {exc} The previous "
-                                f"report in {target} is untouched; the partial output is in {target.name}.failed."
-                            ) from exc
-                        stage = next(stages, None)
-                        if stage is None:
-                            stages_done = True
-                            logger.info("[%s] stages done in %.1f s", cfg["name"], time.perf_counter() - started)
-                        else:
-                            running[stage_pool.submit(pipeline.ensure, stage, run_cfg, work)] = stage
-                    else:                                                      # a notebook (a failure stops all)
-                        seconds = job.result()
-                        finished += 1
-                        bar.update(1)
-                        html.submit(work / what.name)
-                        logger.info("[%s] %d/%d %s done in %.1f s", cfg["name"], finished, len(nbs), what.name,
-                                    seconds)
-        finally:
-            bar.close()
-            stage_pool.shutdown(wait=True, cancel_futures=True)
-            pool.shutdown(wait=True, cancel_futures=True)  # notebooks not started yet are dropped
-            html.wait()
+    with _report_kernels() as manager:        # forked from a preloaded process where possible
+        with _without_unused_format_checker():
+            import papermill  # noqa: F401 - imported once here, not in the threads (it imports nbformat, jsonschema)
+        # the one folder helper of run folders and stages: the report replaces the previous one only when every
+        # notebook succeeded; a failed attempt is kept as <name>.failed for reading
+        with runfolder.staged(target, keep_failed=True) as work:
+            config_mod.save(run_cfg, work / "config.json")
+            if reuse:
+                taken = _adopt_previous(run_cfg, target, work)
+                if taken:
+                    logger.info("[%s] taken from the previous report: %s", cfg["name"], ", ".join(taken))
+            html = _HtmlWriter()
+            stage_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swimlib-stages")
+            pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="swimlib-notebook")
+            bar = progress(None, desc=f"report {cfg['name']}", total=len(nbs), unit="notebook")
+            try:
+                stages = iter(pipeline.STAGES)
+                stage = next(stages)
+                running = {stage_pool.submit(pipeline.ensure, stage, run_cfg, work): stage}
+                waiting, finished = list(nbs), 0
+                stages_done = False
+                while waiting or running:
+                    ready = [nb for nb in waiting if needs[nb][0] is None or stages_done]
+                    free = workers - sum(1 for what in running.values() if not isinstance(what, str))
+                    for nb in sorted(ready, key=lambda nb: -needs[nb][1])[:max(free, 0)]:   # longest first
+                        waiting.remove(nb)
+                        running[pool.submit(_execute, nb, work / nb.name, run_cfg, work, manager)] = nb
+                    done, _ = wait(running, return_when=FIRST_COMPLETED)    # a stage runs while notebooks wait
+                    for job in done:
+                        what = running.pop(job)
+                        if isinstance(what, str):                                  # a stage
+                            try:
+                                job.result()
+                            except SwimlibError as exc:
+                                raise ReportError(
+                                    f"stage '{what}' of the pipeline failed before the notebooks that need it ran "
+                                    f"({', '.join(nb.stem for nb in waiting) or 'none left'}): {exc} The previous "
+                                    f"report in {target} is untouched; the partial output is in {target.name}.failed."
+                                ) from exc
+                            stage = next(stages, None)
+                            if stage is None:
+                                stages_done = True
+                                logger.info("[%s] stages done in %.1f s", cfg["name"], time.perf_counter() - started)
+                            else:
+                                running[stage_pool.submit(pipeline.ensure, stage, run_cfg, work)] = stage
+                        else:                                                      # a notebook (a failure stops all)
+                            seconds = job.result()
+                            finished += 1
+                            bar.update(1)
+                            html.submit(work / what.name)
+                            logger.info("[%s] %d/%d %s done in %.1f s", cfg["name"], finished, len(nbs), what.name,
+                                        seconds)
+            finally:
+                bar.close()
+                stage_pool.shutdown(wait=True, cancel_futures=True)
+                pool.shutdown(wait=True, cancel_futures=True)  # notebooks not started yet are dropped
+                html.wait()
     logger.info("[%s] report written to %s (%.1f s)", cfg["name"], target, time.perf_counter() - started)
     return target

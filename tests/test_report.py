@@ -52,6 +52,91 @@ def test_report_kernels_draw_inline_whatever_this_process_uses(tmp_path, monkeyp
     assert [o["text"] for o in outputs if o.get("output_type") == "stream"] == ["1 2\n"]
 
 
+# ----------------------------------------------------------------------------- kernels forked from a fork server
+@pytest.fixture
+def forked():
+    """A report kernel manager class whose kernels come from a fork server that preloads pyplot and ipykernel,
+    and the server."""
+    from swimlib import forkserver
+    if not forkserver.available():
+        pytest.skip("no os.fork here")
+    server = forkserver.ForkServer(env=report.kernel_env(), preload=("matplotlib.pyplot", "ipykernel.kernelapp"))
+    yield type("Forked", (report.ReportKernelManager,), {"fork_server": server}), server
+    server.close()
+
+
+#: what a report kernel sees of itself; the same whether forked or started
+INTROSPECT = ("import os, sys\nimport matplotlib.pyplot as plt\n"
+              "print(os.getcwd(), os.environ['MPLBACKEND'], os.environ['OPENBLAS_NUM_THREADS'], sys.argv[0])\n"
+              "print(os.getpgid(0) == os.getpid(), sys.path[0] != '')\n"
+              "import pandas as pd\ndisplay(pd.DataFrame([range(30)], columns=[f'quantity_{k}' for k in range(30)]))\n"
+              "plt.plot([0, 1], [1, 0])\nplt.show()\n_ = plt.plot([1, 0])")
+
+
+def _run(tmp_path, code, manager):
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(code), nbformat.v4.new_code_cell("6 * 7")])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, tmp_path / "01_tiny.ipynb")
+    report._execute(tmp_path / "01_tiny.ipynb", tmp_path / "out.ipynb", {"run_dir": str(tmp_path)}, tmp_path,
+                    manager)
+    return [[(o["output_type"], o.get("text") or o["data"].get("text/plain"), sorted(o.get("data", {})))
+             for o in cell.outputs]
+            for cell in nbformat.read(tmp_path / "out.ipynb", as_version=4).cells[-2:]]   # after papermill's
+
+
+def test_a_forked_kernel_gives_the_outputs_of_a_started_one(tmp_path, forked, capfd):
+    """Working folder, environment, own process group, a wide table (pandas must not think it is in a terminal),
+    the inline figures (plt.show() and the figure left open at the end of the cell): all as in a kernel started from
+    scratch; and no terminal-kernel notice on stderr."""
+    manager, server = forked
+    started = _run(tmp_path, INTROSPECT, report.ReportKernelManager)
+    assert _run(tmp_path, INTROSPECT, manager) == started
+    assert started[0][0][1].startswith(f"{tmp_path} {report.KERNEL_MPLBACKEND} 1 ") and started[0][0][1].endswith(
+        "ipykernel_launcher.py\nTrue True\n")
+    assert [kind for kind, _, _ in started[0][1:]] == ["display_data"] * 3
+    assert started[1] == [("execute_result", "42", ["text/plain"])]
+    err = capfd.readouterr().err
+    assert "Ctrl-C will not work" not in err and "without encryption" not in err, err
+
+
+def test_forked_kernels_end_with_their_server(forked):
+    import asyncio
+    import os
+    import time
+
+    manager, server = forked
+
+    async def start():
+        km = manager()
+        await km.start_kernel()
+        return km
+
+    km = asyncio.run(start())
+    pid = km.provisioner.pid
+    assert km.provisioner.process.poll() is None and os.getpgid(pid) == pid
+    server.close()
+    deadline = time.monotonic() + 10          # ipykernel's parent poller looks once a second
+    while km.provisioner.process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert km.provisioner.process.poll() is not None, "the kernel outlived its fork server"
+    asyncio.run(km.shutdown_kernel(now=True))
+
+
+def test_without_a_live_fork_server_kernels_start_the_normal_way(tmp_path, forked):
+    manager, server = forked
+    server.close()
+    outputs = _run(tmp_path, "import os\nprint(os.getppid() == %d)" % __import__("os").getpid(), manager)
+    assert outputs[0] == [("stream", "True\n", [])]      # our child, not the server's
+
+
+def test_the_fork_server_can_be_turned_off(monkeypatch):
+    from swimlib import forkserver
+    monkeypatch.setenv("SWIMLIB_REPORT_FORK", "0")
+    assert not forkserver.available()
+    with report._report_kernels() as manager:
+        assert manager is report.ReportKernelManager
+
+
 def test_progress_yields_everything_and_stays_off_when_not_a_terminal(capsys):
     assert list(progress.progress(range(5), desc="sweep")) == [0, 1, 2, 3, 4]
     assert capsys.readouterr().err == ""                # pytest's stderr is not a terminal: no bar
@@ -129,7 +214,7 @@ def fake_run(tmp_path, monkeypatch):
             log["stages_done"].append(stage)
         return [stage]
 
-    def execute(nb, out, run_cfg, work):
+    def execute(nb, out, run_cfg, work, manager=None):
         with lock:
             log["started"].append((nb.name, list(log["stages_done"])))
             log["running"] += 1
@@ -175,7 +260,7 @@ def test_a_rerun_takes_what_is_still_valid_from_the_previous_report(tmp_path, mo
     _fake_notebook(notebooks, "01_keep.ipynb", "print('kept')", 1.0)
     import shutil
 
-    def execute(nb, out, run_cfg, work):
+    def execute(nb, out, run_cfg, work, manager=None):
         shutil.copy(nb, out)
         return 0.0
     monkeypatch.setattr(report, "_execute", execute)
