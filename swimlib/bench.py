@@ -3,7 +3,8 @@
 Stages: reading both trials, gap filling + filtering, joint centres + segment frames, the kinematic analysis over the
 analysed cycle (240 frames), the SWUM fluid forces, the inverse dynamics, Pinocchio's RNEA on the same frames and
 forces (called from Python), the whole chain without notebooks in this process (``run_s``: the stages of
-``python -m swimlib run`` without the interpreter start and imports) and, once, rendering the report.
+``python -m swimlib run`` without the interpreter start and imports) and from a shell (``run_cli_s``), and rendering
+the report from a shell (``report_s``: cold, median of up to 3; ``report_rerun_s``: again with nothing changed).
 The engines' own benchmarks live here too: :func:`multibody_bench` (kinematic analysis and inverse dynamics on a
 smooth random motion) and :func:`fluid_engine_bench` (the SWUM engine on a rolling, heaving glide).
 """
@@ -39,6 +40,36 @@ def _median(fn, repeats: int, cpu: list | None = None) -> float:
     if cpu is not None:
         cpu.append(float(np.median(cpu_times)))
     return float(np.median(times))
+
+
+def _busy_cpu_s():
+    """CPU seconds every process of the machine has used so far (``/proc/stat``; None elsewhere): a report's forked
+    kernels are not this process' children, so only the whole machine's count sees them."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
+    except OSError:
+        return None
+    user, nice, system, _idle, _iowait, irq, softirq = (int(x) for x in fields[:7])
+    return (user + nice + system + irq + softirq) / 100.0
+
+
+def shell_command(args, cwd, repeats: int = 1) -> tuple:
+    """``python -m swimlib ARGS`` from a shell in ``cwd``: (median wall seconds, median CPU seconds of the whole
+    machine while it ran, or None), interpreter start and imports included. Raises if the command fails."""
+    import os
+    import subprocess
+
+    env = dict(os.environ)
+    env.pop("MPLBACKEND", None)                   # as from a user's shell
+    walls, cpus = [], []
+    for _ in range(repeats):
+        c0, t0 = _busy_cpu_s(), time.perf_counter()
+        subprocess.run([sys.executable, "-m", "swimlib", *args], cwd=cwd, env=env, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        walls.append(time.perf_counter() - t0)
+        c1 = _busy_cpu_s()
+        cpus.append(None if c0 is None else c1 - c0)
+    return float(np.median(walls)), (None if None in cpus else float(np.median(cpus)))
 
 
 def _peak_mb() -> float:
@@ -239,12 +270,24 @@ def run_bench(repeats: int = 5, log=sys.stdout, render: bool = True, sweep: bool
     quiet, level = logging.getLogger("swimlib"), logging.getLogger("swimlib").level
     quiet.setLevel(logging.WARNING)                               # the timed runs' own progress lines stay out
     say("run_s", _median(lambda: pipeline.run(cfg, work / "run"), max(1, min(repeats, 3))),
-        "(the whole chain of python -m swimlib run, in process: no interpreter start or imports)")
+        "(the whole chain of python -m swimlib run, in process: no interpreter start or imports; target <= 0.8 s)")
+    empty = work / "empty"
+    empty.mkdir()
+    wall, _ = shell_command(["run", "--set", f"run_dir={work / 'cli_run'}"], empty, repeats)
+    say("run_cli_s", wall, "(python -m swimlib run from a shell in an empty folder: interpreter start and imports "
+                           "included)")
     if render:
-        from swimlib.report import render as render_report
-        t0 = time.perf_counter()
-        render_report(dict(cfg, name="bench"), reports_dir=work / "reports")
-        say("render_s", time.perf_counter() - t0, "(python -m swimlib report, once; target < 120 s)")
+        cold, cpu = [], []
+        for k in range(max(1, min(repeats, 3))):          # cold: a new reports folder each time
+            wall, busy = shell_command(["report", "--reports-dir", str(work / f"reports{k}")], empty)
+            cold.append(wall)
+            cpu.append(busy)
+        say("report_s", float(np.median(cold)), "(python -m swimlib report from a shell, cold: no previous report; "
+                                                "median; target <= 20 s)")
+        if None not in cpu:
+            say("report_cpu_s", float(np.median(cpu)), "(CPU seconds of the whole machine during those renders)")
+        wall, _ = shell_command(["report", "--reports-dir", str(work / "reports0")], empty)
+        say("report_rerun_s", wall, "(the same again with nothing changed: the previous report's results reused)")
     # --- free swimming: the official standard crawl, 5 cycles at 72 steps per cycle ---
     from swimlib.simulation import Fluid, build, simulate
 

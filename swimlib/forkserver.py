@@ -8,7 +8,9 @@ Each kernel is still its own process with its own memory, environment, working f
 exactly as ``python -m ipykernel_launcher -f CONNECTION_FILE`` would be (own session and process group, standard
 input from ``/dev/null``, output to the server's standard error); it only skips the imports. Nothing is imported in
 the server that would start a thread, open a socket or draw (matplotlib's backend is loaded by the kernel's first
-figure, so the inline backend hooks into the kernel's IPython as usual).
+figure, so the inline backend hooks into the kernel's IPython as usual); what decides at import whether it runs in a
+kernel is imported as in one (:data:`AS_IN_A_KERNEL`). `tests/test_report.py` compares a forked and a started kernel
+output for output.
 
 :class:`ForkProvisioner` is the jupyter_client kernel provisioner that asks the server for the kernel instead of
 starting a process; with no server, another kernel command or a server that died, it starts the kernel the normal way.
@@ -21,6 +23,7 @@ the server).
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -31,17 +34,18 @@ import threading
 
 log = logging.getLogger(__name__)
 
-#: what every report notebook imports, and what the stages they call import on first use. Not pandas: it decides
-#: at import whether it runs in a terminal (no IPython kernel yet, in the server) and would then cut wide tables
-#: to the terminal's width (``display.max_columns`` 0 instead of a kernel's 20)
+#: what every report notebook imports, and what the stages they call import on first use
 PRELOAD = ("numpy", "scipy.linalg", "scipy.interpolate", "scipy.optimize", "scipy.special",
-           "scipy.spatial.transform", "matplotlib", "matplotlib.pyplot", "IPython", "IPython.display",
+           "scipy.spatial.transform", "pandas", "matplotlib", "matplotlib.pyplot", "IPython", "IPython.display",
            "ipykernel.kernelapp", "ipykernel.ipkernel", "swimlib.pipeline", "swimlib.analysis", "swimlib.plots",
            "swimlib.markers", "swimlib.io", "swimlib.swum", "swimlib.simulation", "swimlib.uncertainty",
            "swimlib.animation")
 
-#: modules that look at import whether they run in IPython: the server must not have imported them
-INTERACTIVE_AT_IMPORT = ("pandas", "tqdm.auto")
+#: modules that decide at import whether they run in a Jupyter kernel (pandas: ``display.max_columns`` 20 in a
+#: kernel, 0 = "the terminal's width" elsewhere, which cuts wide tables): imported as in a kernel (`_as_in_a_kernel`)
+AS_IN_A_KERNEL = ("pandas",)
+#: modules that decide it at import and are not preloaded: the server must not have imported them
+INTERACTIVE_AT_IMPORT = ("tqdm.auto",)
 
 
 def available() -> bool:
@@ -160,6 +164,7 @@ def _provisioner_class():
             except OSError as exc:
                 log.warning("kernel fork server failed (%s); starting the kernel the normal way", exc)
                 return await super().launch_kernel(cmd, **kwargs)
+            log.debug("kernel %d forked from the fork server", pid)
             self.process = ForkedProcess(pid)
             self.pid, self.pgid = pid, os.getpgid(pid)
             self.cwd = kwargs.get("cwd") or os.getcwd()
@@ -226,6 +231,26 @@ def _fork(request: dict) -> int:
         os._exit(code)
 
 
+@contextlib.contextmanager
+def _as_in_a_kernel():
+    """While importing: ``get_ipython()`` in the builtins returns a shell with a kernel, the check pandas makes."""
+    import builtins
+
+    class _Shell:
+        kernel = True
+
+    had = hasattr(builtins, "get_ipython")
+    previous = getattr(builtins, "get_ipython", None)
+    builtins.get_ipython = lambda: _Shell()
+    try:
+        yield
+    finally:
+        if had:
+            builtins.get_ipython = previous
+        else:
+            del builtins.get_ipython
+
+
 def serve(preload) -> None:
     """The server's main loop (``python -m swimlib.forkserver MODULE ...``)."""
     import importlib
@@ -233,7 +258,11 @@ def serve(preload) -> None:
     imported = []
     for name in preload:
         try:
-            importlib.import_module(name)
+            if name in AS_IN_A_KERNEL:
+                with _as_in_a_kernel():
+                    importlib.import_module(name)
+            else:
+                importlib.import_module(name)
             imported.append(name)
         except Exception as exc:              # noqa: BLE001 - a kernel imports it itself then
             print(f"swimlib.forkserver: not preloaded: {name} ({type(exc).__name__}: {exc})", file=sys.stderr)

@@ -55,12 +55,13 @@ def test_report_kernels_draw_inline_whatever_this_process_uses(tmp_path, monkeyp
 # ----------------------------------------------------------------------------- kernels forked from a fork server
 @pytest.fixture
 def forked():
-    """A report kernel manager class whose kernels come from a fork server that preloads pyplot and ipykernel,
-    and the server."""
+    """A report kernel manager class whose kernels come from a fork server that preloads pandas, pyplot and
+    ipykernel, and the server."""
     from swimlib import forkserver
     if not forkserver.available():
         pytest.skip("no os.fork here")
-    server = forkserver.ForkServer(env=report.kernel_env(), preload=("matplotlib.pyplot", "ipykernel.kernelapp"))
+    server = forkserver.ForkServer(env=report.kernel_env(),
+                                   preload=("pandas", "matplotlib.pyplot", "ipykernel.kernelapp"))
     yield type("Forked", (report.ReportKernelManager,), {"fork_server": server}), server
     server.close()
 
