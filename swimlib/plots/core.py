@@ -388,10 +388,9 @@ def save_figure(fig, path, dpi: int | None = None, require_labels: bool = True) 
     if not path.suffix:
         path = path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
-    png = path.suffix.lower() == ".png"
-    # zlib level 3 instead of 6: a third less encoding time for 7 % larger files (the report's 23 figures)
-    fig.savefig(path, dpi=dpi or RC_PARAMS["savefig.dpi"], bbox_inches="tight",
-                metadata={"Software": None} if png else None, pil_kwargs={"compress_level": 3} if png else None)
+    # PNG at zlib level 3 instead of 6: a third less encoding time for 7 % larger files (the report's 23 figures)
+    png = {"metadata": {"Software": None}, "pil_kwargs": {"compress_level": 3}} if path.suffix.lower() == ".png" else {}
+    fig.savefig(path, dpi=dpi or RC_PARAMS["savefig.dpi"], bbox_inches="tight", **png)
     return path
 
 
