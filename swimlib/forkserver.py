@@ -197,6 +197,7 @@ def _fork(request: dict) -> int:
     code = 1
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)   # the kernel waits for its own subprocesses
+        signal.signal(signal.SIGINT, signal.default_int_handler)    # as in any Python process: interrupts work
         os.setsid()
         os.close(ready_r)
         os.write(ready_w, b"1")
@@ -255,21 +256,25 @@ def serve(preload) -> None:
     """The server's main loop (``python -m swimlib.forkserver MODULE ...``)."""
     import importlib
 
-    imported = []
+    imported, as_in_a_kernel = [], set()
     for name in preload:
         try:
-            if name in AS_IN_A_KERNEL:
+            if name in AS_IN_A_KERNEL and name not in sys.modules:
                 with _as_in_a_kernel():
                     importlib.import_module(name)
+                as_in_a_kernel.add(name)
             else:
                 importlib.import_module(name)
             imported.append(name)
         except Exception as exc:              # noqa: BLE001 - a kernel imports it itself then
             print(f"swimlib.forkserver: not preloaded: {name} ({type(exc).__name__}: {exc})", file=sys.stderr)
-    for name in INTERACTIVE_AT_IMPORT:
-        if name in sys.modules:                          # a kernel would behave differently: do not fork
-            raise SystemExit(f"swimlib.forkserver: {name} was imported while preloading; it must not be")
+    # a kernel would behave differently: do not fork (the report then starts its kernels the normal way)
+    wrong = [name for name in INTERACTIVE_AT_IMPORT if name in sys.modules]
+    wrong += [name for name in AS_IN_A_KERNEL if name in sys.modules and name not in as_in_a_kernel]
+    if wrong:
+        raise SystemExit(f"swimlib.forkserver: {wrong} imported while preloading, not as in a kernel; not forking")
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)       # exited kernels are reaped at once, never zombies
+    signal.signal(signal.SIGINT, signal.SIG_IGN)        # Ctrl-C is the report's to handle: it closes our input
     out = sys.stdout
     out.write(json.dumps({"ready": imported}) + "\n")
     out.flush()
