@@ -5,8 +5,9 @@ where it reads and writes its artefacts). Rendering happens in a temporary folde
 the previous report only when every notebook succeeded, so a failed run never overwrites a good report.
 
 The kernels talk to papermill over CurveZMQ-encrypted sockets (:class:`ReportKernelManager`), so ipykernel has
-no reason to warn about plain-text TCP. Progress: a tqdm bar over the notebooks (:func:`swimlib.progress.progress`)
-and one log line per notebook (logger ``swimlib.report``).
+no reason to warn about plain-text TCP. On POSIX they are forked from a process that has already imported what the
+notebooks import (:mod:`swimlib.forkserver`). Progress: a tqdm bar over the notebooks
+(:func:`swimlib.progress.progress`) and one log line per notebook (logger ``swimlib.report``).
 """
 from __future__ import annotations
 
@@ -46,7 +47,8 @@ def kernel_env(base=None) -> dict:
 
 class ReportKernelManager(AsyncKernelManager):
     """The kernel manager of report rendering. Its kernels get :data:`KERNEL_ENV` (unless set) and draw inline
-    (:data:`KERNEL_MPLBACKEND`). Quiet, for two reasons that are not the user's business:
+    (:data:`KERNEL_MPLBACKEND`); with :attr:`fork_server` set they are forked from it (:mod:`swimlib.forkserver`).
+    Quiet, for two reasons that are not the user's business:
 
     - it provisions CurveZMQ keys when the kernelspec supports them (ipykernel does): jupyter_client's
       ``transport_encryption = "auto"``, so the messages are encrypted and ipykernel does not warn that it is

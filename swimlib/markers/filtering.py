@@ -129,7 +129,7 @@ def _solve_pass(rhs, first, z0, z1, band):
 @lru_cache(maxsize=1024)
 def _design(cutoff_hz: float, rate_hz: float):
     """2nd-order Butterworth low-pass coefficients, ``scipy.signal.butter(2, cutoff_hz, fs=rate_hz)`` (the bilinear
-    transform with pre-warping; Winter 2009, Section 3.4.4.2), and ``scipy.signal.lfilter_zi(b, a)``, the initial state
+    transform with pre-warping; Winter 2009, Section 3.4.4), and ``scipy.signal.lfilter_zi(b, a)``, the initial state
     of a unit step; designed once per cut-off (the residual analysis asks for the same grid for every marker)."""
     w = np.tan(np.pi * cutoff_hz / rate_hz)
     k1, k2 = np.sqrt(2.0) * w, w * w
