@@ -304,5 +304,5 @@ print(f"agreement below 1e-9: {max(differences.values()) < 1e-9}; the pipeline's
 #   `summary.json`) and the figures (`figures/04_*.png`) are in `run_dir`.
 
 # %% tags=["nbval-ignore-output"]
-print("run_dir:", run_dir)
+print("run_dir:", cfg["run_dir"] or run_dir)      # a report: its folder, not the one it was rendered in
 print("figures:", ", ".join(sorted(p.name for p in FIGURES.glob("04_*.png"))))
