@@ -85,8 +85,8 @@ print(f"largest constraint residual over the cycle: {analysis.order_of_magnitude
 # (entry & stretch, downsweep, insweep, upsweep, recovery).
 
 # %% tags=["nbval-ignore-output"]
-fig, axes = plots.lower_limb_figure(pct, columns, "angle", phases=phases)
-fig.suptitle("Lower-limb joint angles over the left-hand stroke cycle (cf. thesis Fig. 5-8)", y=0.97)
+fig, axes = plots.lower_limb_figure(pct, columns, "angle", phases=phases,
+                                    title="Lower-limb joint angles over the left-hand stroke cycle (cf. thesis Fig. 5-8)")
 plots.show(fig, FIGURES / "02_joint_angles.png")
 
 # %%

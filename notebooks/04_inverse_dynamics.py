@@ -85,8 +85,8 @@ print("phases [% of cycle]: " + ", ".join(f"{n.replace('_and_', ' & ').replace('
 # the left-hand stroke.
 
 # %% tags=["nbval-ignore-output"]
-fig, axes = plots.lower_limb_figure(pct, loads, "force", phases=phases)
-fig.suptitle("Intersegmental force magnitude over the left-hand stroke cycle (cf. thesis Fig. 7-1)", y=1.02)
+fig, axes = plots.lower_limb_figure(pct, loads, "force", phases=phases,
+                                    title="Intersegmental force magnitude over the left-hand stroke cycle (cf. thesis Fig. 7-1)")
 plots.show(fig, FIGURES / "04_intersegmental_forces.png")
 
 # %% [markdown]
@@ -96,8 +96,8 @@ plots.show(fig, FIGURES / "04_intersegmental_forces.png")
 # knee flexion +, ankle plantarflexion + (stated on each axis).
 
 # %% tags=["nbval-ignore-output"]
-fig, axes = plots.lower_limb_figure(pct, loads, "torque", phases=phases)
-fig.suptitle("Flexion-axis joint torques over the left-hand stroke cycle (cf. thesis Fig. 7-2)", y=1.02)
+fig, axes = plots.lower_limb_figure(pct, loads, "torque", phases=phases,
+                                    title="Flexion-axis joint torques over the left-hand stroke cycle (cf. thesis Fig. 7-2)")
 plots.show(fig, FIGURES / "04_joint_torques.png")
 
 # %% [markdown]

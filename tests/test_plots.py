@@ -165,6 +165,31 @@ def _overlaps(boxes):
     return [(i, j) for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
 
 
+def test_lower_limb_figure_text_does_not_collide():
+    """The default trial's phases (a 4 %-wide insweep next to the downsweep): drawn, no two phase names overlap (the
+    insweep goes a row higher), the legend stays above them and the title above the legend; each y label (sign
+    convention on its own line) stays within its panel's height, clear of the panels above and below."""
+    phases = [("entry_and_stretch", 0.0, 42.3), ("downsweep", 42.3, 56.7), ("insweep", 56.7, 61.0),
+              ("upsweep", 61.0, 81.0), ("recovery", 81.0, 100.0)]
+    cols = {f"{j}_{s}_torque_Nm": np.sin(PCT / 10) for j in ("hip", "knee", "ankle") for s in ("right", "left")}
+    fig, axes = plots.lower_limb_figure(PCT, cols, "torque", phases=phases, title="Flexion-axis joint torques")
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    names = [t for t in axes[0].texts if t.get_text() in ("entry & stretch", "downsweep", "insweep", "upsweep",
+                                                          "recovery")]
+    boxes = [t.get_window_extent(renderer) for t in names]
+    assert len(boxes) == 5 and _overlaps(boxes) == []
+    assert len({round(b.y0) for b in boxes}) == 2                      # two rows of names
+    legend = axes[0].get_legend().get_window_extent(renderer)
+    assert legend.y0 >= max(b.y1 for b in boxes)
+    assert fig._suptitle.get_window_extent(renderer).y0 >= legend.y1
+    for k, ax in enumerate(axes):
+        label = ax.yaxis.label.get_window_extent(renderer)
+        assert "\n(" in ax.get_ylabel() and label.height < ax.get_window_extent(renderer).height
+        for other in axes[k + 1:]:
+            assert not label.overlaps(other.yaxis.label.get_window_extent(renderer))
+
+
 def test_free_swimming_figures_are_laid_out_without_overlaps():
     """Notebook 05's trunk and stick figures (fixed margins, no tight_layout): no two axes, with their tick labels,
     labels and titles, overlap; the stick views share one Z scale and, per row, one horizontal scale."""

@@ -157,18 +157,12 @@ def cycle_plot(ax, pct, series_dict: Mapping, ylabel: str, reference_lines: Mapp
                             label=str(label))
         else:
             raise ValueError(f"cycle_plot: reference {label!r} must be a number, (pct, values) or (pct, low, high)")
-    if phases:
-        trans = transforms.blended_transform_factory(ax.transData, ax.transAxes)
-        for k, (name, a, b) in enumerate(phases):
-            if k > 0:
-                ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
-            ax.text(0.5 * (a + b), 1.005, str(name).replace("_and_", " & ").replace("_", " "), transform=trans,
-                    ha="center", va="bottom", fontsize=8, color="0.35", clip_on=False)
+    rows = _phase_names(ax, phases) if phases else 0
     ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
     ax.set_xlim(0.0, 100.0)
     ax.set_xlabel(CYCLE_XLABEL)
     ax.set_ylabel(ylabel)
-    offset = 1.07 if phases else 1.02
+    offset = 1.07 + (rows - 1) * _phase_row_height(ax) if phases else 1.02
     if legend:
         leg = legend_above(ax, offset=offset)
         if title:
@@ -177,6 +171,38 @@ def cycle_plot(ax, pct, series_dict: Mapping, ylabel: str, reference_lines: Mapp
     elif title:
         ax.set_title(title, pad=16 if phases else 6)
     return ax
+
+
+#: font size (pt) of the phase names above a cycle plot
+PHASE_FONTSIZE = 8
+
+
+def _phase_row_height(ax) -> float:
+    """One row of phase names, in axes fractions of the height of ``ax``."""
+    height_pt = ax.get_position().height * ax.figure.get_figheight() * 72.0
+    return 1.4 * PHASE_FONTSIZE / height_pt
+
+
+def _phase_names(ax, phases) -> int:
+    """Dotted boundaries and the names of ``phases`` above ``ax``; a name that would run into the one before it
+    (a short phase, e.g. the insweep) goes a row higher. Returns the rows used. Widths are estimated from the number
+    of characters (0.55 em each), so the names are placed before anything is drawn."""
+    trans = transforms.blended_transform_factory(ax.transData, ax.transAxes)
+    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72.0
+    row_ends = []                                   # right end (% of cycle) of the last name in each row
+    for k, (name, a, b) in enumerate(phases):
+        if k > 0:
+            ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+        text = str(name).replace("_and_", " & ").replace("_", " ")
+        half = 0.5 * len(text) * 0.55 * PHASE_FONTSIZE / width_pt * 100.0 + 0.5
+        centre = 0.5 * (a + b)
+        row = next((r for r, end in enumerate(row_ends) if centre - half > end), len(row_ends))
+        if row == len(row_ends):
+            row_ends.append(0.0)
+        row_ends[row] = centre + half
+        ax.text(centre, 1.005 + row * _phase_row_height(ax), text, transform=trans, ha="center", va="bottom",
+                fontsize=PHASE_FONTSIZE, color="0.35", clip_on=False)
+    return max(1, len(row_ends))
 
 
 # Axis labels with unit and sign convention (swimlib/README.md "Conventions"; thesis Figs. 5-8, 5-9, 7-1, 7-2).
@@ -198,7 +224,8 @@ _COLUMN = {"angle": "{joint}_flexion_{side}_deg", "force": "{joint}_{side}_force
 
 
 def lower_limb_figure(pct, columns: Mapping[str, np.ndarray], kind: str, references: Mapping | None = None,
-                      phases: Sequence[tuple] | None = None, joints: Sequence[str] = ("hip", "knee", "ankle")):
+                      phases: Sequence[tuple] | None = None, joints: Sequence[str] = ("hip", "knee", "ankle"),
+                      title: str | None = None):
     """Hip, knee and ankle panels over % cycle, right and left side (Fig. 5-8 angles, 7-1 forces, 7-2 torques).
 
     Parameters
@@ -209,6 +236,7 @@ def lower_limb_figure(pct, columns: Mapping[str, np.ndarray], kind: str, referen
     kind : "angle", "force" or "torque" (labels from :data:`LABELS`, with the thesis sign conventions).
     references : optional {joint: reference_lines} passed to :func:`cycle_plot` (e.g. Nakashima et al. 2007).
     phases : optional phases in % of cycle for the boundaries, drawn on the top panel's names only.
+    title : optional figure title, placed just above the top panel's legend and phase names.
 
     Returns
     -------
@@ -225,7 +253,9 @@ def lower_limb_figure(pct, columns: Mapping[str, np.ndarray], kind: str, referen
             if name not in columns:
                 raise KeyError(f"lower_limb_figure: column {name!r} missing (kind {kind!r})")
             series[side] = columns[name]
-        cycle_plot(ax, pct, series, LABELS[(joint, kind)], reference_lines=(references or {}).get(joint),
+        # the sign convention on a line of its own: a 3-inch panel is shorter than "Ankle torque [N m] (plant...)"
+        cycle_plot(ax, pct, series, LABELS[(joint, kind)].replace("] (", "]\n("),
+                   reference_lines=(references or {}).get(joint),
                    phases=phases if k == 0 else None, legend=(k == 0 or joint in (references or {})))
         if phases and k > 0:
             for _, a, _b in phases[1:]:
@@ -233,6 +263,12 @@ def lower_limb_figure(pct, columns: Mapping[str, np.ndarray], kind: str, referen
         if k < len(joints) - 1:
             ax.set_xlabel("")
     fig.align_ylabels(axes)
+    if title:                             # just above the top panel's legend (one row, about 0.3 in tall)
+        ax, height_in = axes[0], fig.get_figheight()
+        box, legend = ax.get_position(), ax.get_legend()
+        above = legend.get_bbox_to_anchor().transformed(ax.transAxes.inverted()).y0 - 1.0 if legend else 0.0
+        y = box.y1 + box.height * above + (0.3 if legend else 0.0) / height_in
+        fig.suptitle(title, y=y + 0.08 / height_in, va="bottom")
     return fig, axes
 
 
