@@ -343,6 +343,11 @@ def test_hydro_figures(run, tmp_path):
                                   analysis.limb_references())
     foot_z = fig.axes[6].lines[0].get_ydata()                            # row Z, column right foot
     assert foot_z == pytest.approx(hydro["force_global_N"][:, bodies.index("right_foot"), 2])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legends = [ax.get_legend().get_window_extent(renderer) for ax in fig.axes if ax.get_legend()]
+    assert len(legends) == 3 and not any(box.overlaps(ax.get_window_extent(renderer))   # none over the curves
+                                         for box in legends for ax in fig.axes)
     assert _saved(fig, tmp_path, "limb.png")
     fig = plots.hydro.component_shares(pct, analysis.component_magnitudes(hydro, COMPONENTS))
     assert _saved(fig, tmp_path, "shares.png")

@@ -29,14 +29,14 @@ def limb_forces(pct, force_total, force_buoyancy, bodies: Sequence[str], referen
                 for (label, value), style in zip(references.get(name, {}).items(), ("--", ":")):
                     ax.axhline(value, color=COLOURS["reference"], linestyle=style, linewidth=1.3,
                                label=f"{label} peak {value:.1f} N")
-                ax.legend(loc="upper left", fontsize=8, frameon=True, framealpha=0.8)
+                # below the panel, not over the curves
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=8, frameon=False)
                 ax.set_xlabel(CYCLE_XLABEL)
             ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
             ax.set_xlim(0, 100)
             ax.set_ylabel(f"F {AXIS_NAMES[row]} [N]" if col == 0 else "[N]")
             if row == 0:
                 ax.set_title(name.replace("_", " "))
-    axes[0, 0].legend(loc="upper left", fontsize=8, frameon=True, framealpha=0.8)
     fig.suptitle("Fluid forces on the right lower limb (global components; solid with, dashed without buoyancy)")
     fig.tight_layout()
     return fig
