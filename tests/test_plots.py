@@ -165,6 +165,22 @@ def _overlaps(boxes):
     return [(i, j) for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
 
 
+@pytest.mark.parametrize("width_in", [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 14.0])
+def test_phase_names_never_touch_whatever_the_width(width_in):
+    """Drawn, the default trial's phase names keep at least 4 pt apart on any axes width."""
+    phases = [("entry_and_stretch", 0.0, 42.3), ("downsweep", 42.3, 56.7), ("insweep", 56.7, 61.0),
+              ("upsweep", 61.0, 81.0), ("recovery", 81.0, 100.0)]
+    with plots.style():
+        fig, ax = plt.subplots(figsize=(width_in, 3.0))
+        plots.cycle_plot(ax, PCT, {"right": np.sin(PCT / 10)}, "Hip angle [deg] (flexion +)", phases=phases)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    from matplotlib.transforms import Bbox
+    boxes = [Bbox.from_extents(b.x0 - 3, b.y0, b.x1 + 3, b.y1)               # 6 px = 4 pt apart side by side
+             for b in (t.get_window_extent(renderer) for t in ax.texts)]
+    assert len(boxes) == 5 and _overlaps(boxes) == []
+
+
 def test_lower_limb_figure_text_does_not_collide():
     """The default trial's phases (a 4 %-wide insweep next to the downsweep): drawn, no two phase names overlap (the
     insweep goes a row higher), the legend stays above them and the title above the legend; each y label (sign

@@ -184,24 +184,32 @@ def _phase_row_height(ax) -> float:
 
 
 def _phase_names(ax, phases) -> int:
-    """Dotted boundaries and the names of ``phases`` above ``ax``; a name that would run into the one before it
-    (a short phase, e.g. the insweep) goes a row higher. Returns the rows used. Widths are estimated from the number
-    of characters (0.55 em each), so the names are placed before anything is drawn."""
+    """Dotted boundaries and the names of ``phases`` above ``ax``; a name that would come within 4 pt of the one
+    before it in its row (a short phase, e.g. the insweep) goes a row higher. Returns the rows used. The names are
+    measured with the figure's renderer (an estimate of 0.65 em a character where there is none)."""
     trans = transforms.blended_transform_factory(ax.transData, ax.transAxes)
-    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72.0
-    row_ends = []                                   # right end (% of cycle) of the last name in each row
+    texts = []
     for k, (name, a, b) in enumerate(phases):
         if k > 0:
             ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
-        text = str(name).replace("_and_", " & ").replace("_", " ")
-        half = 0.5 * len(text) * 0.55 * PHASE_FONTSIZE / width_pt * 100.0 + 0.5
-        centre = 0.5 * (a + b)
-        row = next((r for r, end in enumerate(row_ends) if centre - half > end), len(row_ends))
+        texts.append(ax.text(0.5 * (a + b), 1.005, str(name).replace("_and_", " & ").replace("_", " "),
+                             transform=trans, ha="center", va="bottom", fontsize=PHASE_FONTSIZE, color="0.35",
+                             clip_on=False))
+    fig = ax.figure
+    width_pt = ax.get_position().width * fig.get_figwidth() * 72.0
+    try:
+        renderer = fig.canvas.get_renderer()
+        widths_pt = [t.get_window_extent(renderer).width * 72.0 / fig.dpi for t in texts]
+    except (AttributeError, RuntimeError):                          # a canvas without a renderer
+        widths_pt = [len(t.get_text()) * 0.65 * PHASE_FONTSIZE for t in texts]
+    row_ends = []                                   # right end (% of cycle) of the last name in each row
+    for text, text_pt in zip(texts, widths_pt):
+        centre, half = text.get_position()[0], 50.0 * (text_pt + 4.0) / width_pt
+        row = next((r for r, end in enumerate(row_ends) if centre - half >= end), len(row_ends))
         if row == len(row_ends):
-            row_ends.append(0.0)
+            row_ends.append(-np.inf)
         row_ends[row] = centre + half
-        ax.text(centre, 1.005 + row * _phase_row_height(ax), text, transform=trans, ha="center", va="bottom",
-                fontsize=PHASE_FONTSIZE, color="0.35", clip_on=False)
+        text.set_y(1.005 + row * _phase_row_height(ax))
     return max(1, len(row_ends))
 
 
