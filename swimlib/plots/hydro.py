@@ -43,14 +43,15 @@ def limb_forces(pct, force_total, force_buoyancy, bodies: Sequence[str], referen
 
 
 def force_arrows(plates, motion, plate_force, pelvis_y, pct, instants_pct: Sequence[float],
-                 scale: float = 0.02):
+                 scale: float = 0.05):
     """Lateral view of the cones (axis lines; right red, left blue) with the distributed plate forces as arrows at
-    each instant (% of cycle), the pelvis' forward travel removed (``pelvis_y``: (F,) m; ``scale``: m per N)."""
+    each instant (% of cycle), the pelvis' forward travel removed (``pelvis_y``: (F,) m; ``scale``: m per N; the
+    default 1 m = 20 N draws a typical plate force, 0.4-5 N, as 2-25 cm)."""
     side_colour = {"right": COLOURS["right"], "left": COLOURS["left"]}
     frames = [int(np.argmin(np.abs(pct - p))) for p in instants_pct]
     rel = np.concatenate([motion.centre[f] - [0.0, pelvis_y[f], 0.0] for f in frames])
     lo, hi = rel.min(axis=0) - 0.25, rel.max(axis=0) + 0.25
-    fig, axes = plt.subplots(3, 2, figsize=(13, 10.5))
+    fig, axes = plt.subplots(3, 2, figsize=(10, 10.5))          # equal scales: about as wide as the panels need
     for ax, letter, f in zip(axes.flat, "abcdef", frames):
         y0 = pelvis_y[f]
         for s, name in enumerate(plates.segments):
