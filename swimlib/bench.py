@@ -45,12 +45,15 @@ def _median(fn, repeats: int, cpu: list | None = None) -> float:
 def _busy_cpu_s():
     """CPU seconds every process of the machine has used so far (``/proc/stat``; None elsewhere): a report's forked
     kernels are not this process' children, so only the whole machine's count sees them."""
+    import os
+
     try:
         fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
-    except OSError:
+        ticks = os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, AttributeError):
         return None
     user, nice, system, _idle, _iowait, irq, softirq = (int(x) for x in fields[:7])
-    return (user + nice + system + irq + softirq) / 100.0
+    return (user + nice + system + irq + softirq) / ticks
 
 
 def shell_command(args, cwd, repeats: int = 1) -> tuple:
