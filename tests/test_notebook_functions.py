@@ -353,6 +353,8 @@ def test_hydro_figures(run, tmp_path):
     assert _saved(fig, tmp_path, "shares.png")
     fig = plots.hydro.forward_force(pct, hydro, COMPONENTS)
     assert len(fig.axes[0].lines) == 1 + 3 + 2                          # total, 3 components, mean and zero lines
+    mean = hydro["force_global_N"][:, :, 1].sum(axis=1).mean()           # about -0.4 N: "-0 N" at 0 decimals
+    assert f"cycle mean {mean:.1f} N" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert _saved(fig, tmp_path, "forward.png")
     plates = swum.place_cones(run["system"], n_plates=10, n_sides=36)
     motion = swum.plate_motion(plates, run["kin"]["q"], run["kin"]["qd"], run["kin"]["qdd"])

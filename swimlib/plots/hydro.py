@@ -100,7 +100,7 @@ def forward_force(pct, hydro: Mapping[str, np.ndarray], components: Sequence[str
         ax.plot(pct, hydro[f"body_force_{c}_N"][:, :, 1].sum(axis=1), color=OTHER_COLOURS[k], linewidth=1.3,
                 label=c.replace("_", " "))
     ax.axhline(forward.mean(), color=COLOURS["reference"], linestyle="--", linewidth=1.2,
-               label=f"cycle mean {forward.mean():.0f} N")
+               label=f"cycle mean {forward.mean():.1f} N")
     ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
     ax.set_xlim(0, 100)
     ax.set_xlabel(CYCLE_XLABEL)
