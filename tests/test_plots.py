@@ -206,6 +206,24 @@ def test_lower_limb_figure_text_does_not_collide():
             assert not label.overlaps(other.yaxis.label.get_window_extent(renderer))
 
 
+def test_thrust_split_shows_every_bar_whole_and_speed_has_whole_cycles():
+    """The standard crawl's last-cycle numbers: buoyancy has no forward force (1e-17 N), and its zero bars on top of
+    the arms' 27 N stack had pinned the axis to 27.07 N, cutting the bar; cycles are counted 1, 2, 3."""
+    from types import SimpleNamespace
+
+    from swimlib.simulation import plots as sim_plots
+    table = {"arms": {"normal": 27.07, "tangential": -4.40, "added_mass": -0.39, "buoyancy": 5.5e-17},
+             "legs": {"normal": -4.55, "tangential": -12.39, "added_mass": 11.26, "buoyancy": 0.0},
+             "trunk": {"normal": -3.04, "tangential": -12.89, "added_mass": -0.62, "buoyancy": 3.5e-15}}
+    ax = sim_plots.plot_thrust_split(SimpleNamespace(summary={"forward_force_mean_N": table})).axes[0]
+    low, high = ax.get_ylim()
+    assert high > 27.07 + 0.5 and low < -(12.39 + 4.55) - 0.5                  # margins beyond both stacks
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["normal", "tangential", "added mass"]
+    speed = SimpleNamespace(summary={"mean_speed_per_cycle_m_s": [0.24, 0.96, 1.07, 1.09, 1.10]})
+    ax = sim_plots.plot_speed({"standard crawl": speed}).axes[0]
+    assert all(float(t).is_integer() for t in ax.get_xticks())
+
+
 def test_free_swimming_figures_are_laid_out_without_overlaps():
     """Notebook 05's trunk and stick figures (fixed margins, no tight_layout): no two axes, with their tick labels,
     labels and titles, overlap; the stick views share one Z scale and, per row, one horizontal scale."""

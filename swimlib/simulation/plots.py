@@ -18,9 +18,12 @@ def _axes(ax, n=1, figsize=(6, 3)):
 def plot_speed(sims: dict, ax=None):
     """Mean speed per cycle of each simulation in ``sims`` {label: Simulation}."""
     fig, ax = _axes(ax)
+    from matplotlib.ticker import MaxNLocator
+
     for label, sim in sims.items():
         speeds = sim.summary["mean_speed_per_cycle_m_s"]
         ax.plot(np.arange(1, len(speeds) + 1), speeds, "o-", label=label)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))          # cycles 1, 2, 3 ..., not 1.5
     ax.set_xlabel("stroke cycle")
     ax.set_ylabel("mean speed [m/s]")
     ax.set_title("Speed per cycle (horizontal COM travel / cycle time)")
@@ -54,7 +57,9 @@ def plot_trunk(sims: dict, axes=None):
 
 
 def plot_thrust_split(sim, ax=None):
-    """Mean forward fluid force (N) of arms, legs and trunk by component over the last cycle (stacked bars)."""
+    """Mean forward fluid force (N) of arms, legs and trunk by component over the last cycle (stacked bars). A
+    component with no forward force in any group (buoyancy, |F| < 1 mN) is left out: its zero-height bars on top of
+    the stack would pin the axis limit to the stack's top and cut the bar there."""
     fig, ax = _axes(ax)
     table = sim.summary["forward_force_mean_N"]
     groups = list(table)
@@ -62,6 +67,8 @@ def plot_thrust_split(sim, ax=None):
     bottom_neg = np.zeros(len(groups))
     for comp in results.COMPONENTS:
         values = np.array([table[g][comp] for g in groups])
+        if np.all(np.abs(values) < 1e-3):
+            continue
         base = np.where(values >= 0, bottom_pos, bottom_neg)
         ax.bar(groups, values, bottom=base, label=comp.replace("_", " "))
         bottom_pos += np.maximum(values, 0)
