@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import resource
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -45,8 +47,6 @@ def _median(fn, repeats: int, cpu: list | None = None) -> float:
 def _busy_cpu_s():
     """CPU seconds every process of the machine has used so far (``/proc/stat``; None elsewhere): a report's forked
     kernels are not this process' children, so only the whole machine's count sees them."""
-    import os
-
     try:
         fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
         ticks = os.sysconf("SC_CLK_TCK")
@@ -59,9 +59,6 @@ def _busy_cpu_s():
 def shell_command(args, cwd, repeats: int = 1) -> tuple:
     """``python -m swimlib ARGS`` from a shell in ``cwd``: (median wall seconds, median CPU seconds of the whole
     machine while it ran, or None), interpreter start and imports included. Raises if the command fails."""
-    import os
-    import subprocess
-
     env = dict(os.environ)
     env.pop("MPLBACKEND", None)                   # as from a user's shell
     walls, cpus = [], []

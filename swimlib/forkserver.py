@@ -31,6 +31,8 @@ import signal
 import subprocess
 import sys
 import threading
+import time
+from functools import lru_cache
 
 log = logging.getLogger(__name__)
 
@@ -125,8 +127,6 @@ class ForkedProcess:
         return self.returncode
 
     def wait(self, timeout=None):
-        import time
-
         deadline = None if timeout is None else time.monotonic() + timeout
         while self.poll() is None:
             if deadline is not None and time.monotonic() > deadline:
@@ -145,6 +145,7 @@ class ForkedProcess:
         self.send_signal(signal.SIGTERM)
 
 
+@lru_cache(maxsize=1)
 def _provisioner_class():
     from jupyter_client.provisioning import LocalProvisioner
 

@@ -32,8 +32,8 @@ from swimlib.errors import ConfigError, SwimlibError
 from swimlib.paths import runs_dir
 from swimlib.multibody import System, euler, kinematics
 
-# swimlib.markers (and with it scipy.signal, about 1 s to import) is imported by the functions of stage 1 and 2 that
-# use it: `simulate`, which takes only the result-file writers from here, does not need it.
+# swimlib.markers is imported by the functions of stage 1 and 2 that use it: `simulate`, which takes only the
+# result-file writers from here, does not need it.
 
 #: seconds of measured motion kept on each side of the analysed cycle for the splines (no end effects)
 SPLINE_MARGIN_S = 0.25

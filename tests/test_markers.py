@@ -346,11 +346,14 @@ def test_lowpass_of_a_single_sample_is_the_sample():
     np.testing.assert_array_equal(mk.lowpass(np.array([[1.0, 2.0, 3.0]]), 6.0, 100.0), [[1.0, 2.0, 3.0]])
 
 
-def test_residual_analysis_equals_the_residual_of_each_lowpass():
+def test_residual_analysis_stacks_the_cutoffs_without_mixing_them():
+    """All cut-offs of a residual analysis are solved in one stacked system; SciPy's filtfilt per cut-off is the
+    oracle (a coupling between neighbouring cut-offs' blocks would show at the start of each)."""
+    from scipy.signal import butter, filtfilt
     rate, grid = 100.0, np.array([1.0, 4.0, 20.0])
     x = np.random.default_rng(3).normal(size=(300, 6)).cumsum(axis=0)
-    expected = [np.sqrt(np.mean((x - mk.lowpass(x, fc, rate)) ** 2, axis=0)) for fc in grid]
-    np.testing.assert_allclose(mk.residual_analysis(x, rate, grid, pooled=False), expected, rtol=1e-12)
+    expected = [np.sqrt(np.mean((x - filtfilt(*butter(2, fc, fs=rate), x, axis=0)) ** 2, axis=0)) for fc in grid]
+    np.testing.assert_allclose(mk.residual_analysis(x, rate, grid, pooled=False), expected, rtol=1e-13)  # 3e-14
 
 
 def test_lowpass_has_no_lag():

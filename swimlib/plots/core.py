@@ -183,15 +183,20 @@ def _phase_row_height(ax) -> float:
     return 1.4 * PHASE_FONTSIZE / height_pt
 
 
+def phase_boundaries(ax, phases) -> None:
+    """Dotted vertical lines at the starts of ``phases`` (all but the first), (name, start_pct, end_pct) each."""
+    for _, a, _b in phases[1:]:
+        ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+
+
 def _phase_names(ax, phases) -> int:
     """Dotted boundaries and the names of ``phases`` above ``ax``; a name that would come within 4 pt of the one
     before it in its row (a short phase, e.g. the insweep) goes a row higher. Returns the rows used. The names are
     measured with the figure's renderer (an estimate of 0.65 em a character where there is none)."""
     trans = transforms.blended_transform_factory(ax.transData, ax.transAxes)
+    phase_boundaries(ax, phases)
     texts = []
-    for k, (name, a, b) in enumerate(phases):
-        if k > 0:
-            ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+    for name, a, b in phases:
         texts.append(ax.text(0.5 * (a + b), 1.005, str(name).replace("_and_", " & ").replace("_", " "),
                              transform=trans, ha="center", va="bottom", fontsize=PHASE_FONTSIZE, color="0.35",
                              clip_on=False))
@@ -266,8 +271,7 @@ def lower_limb_figure(pct, columns: Mapping[str, np.ndarray], kind: str, referen
                    reference_lines=(references or {}).get(joint),
                    phases=phases if k == 0 else None, legend=(k == 0 or joint in (references or {})))
         if phases and k > 0:
-            for _, a, _b in phases[1:]:
-                ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+            phase_boundaries(ax, phases)
         if k < len(joints) - 1:
             ax.set_xlabel("")
     fig.align_ylabels(axes)

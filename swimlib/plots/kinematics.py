@@ -7,12 +7,8 @@ from typing import Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from swimlib.plots.core import COLOURS, CYCLE_XLABEL, LABELS, OTHER_COLOURS, cycle_plot, legend_above
-
-
-def _phase_lines(ax, phases):
-    for a in [p[1] for p in phases[1:]]:
-        ax.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+from swimlib.plots.core import (COLOURS, CYCLE_XLABEL, LABELS, OTHER_COLOURS, cycle_plot, legend_above,
+                                phase_boundaries)
 
 
 def constraint_residuals(pct, residual, tolerance: float = 1e-10):
@@ -69,7 +65,7 @@ def body_roll(pct, shoulder_deg, hip_deg, phases: Sequence[tuple]):
                     f"{hp['source']}, no breathing: {hp['value']:g} ± {hp['high'] - hp['value']:.1f} deg total")
     _amplitude_band(ax, barber["low"], barber["high"], OTHER_COLOURS[1],
                     f"{barber['source']}, breathing: {barber['low']:g}-{barber['high']:g} deg total")
-    _phase_lines(ax, phases)
+    phase_boundaries(ax, phases)
     legend_above(ax, ncol=1)
     ax.set_title("Hip roll", pad=82)
     return fig
@@ -82,7 +78,7 @@ def driver_conditioning(pct, condition: Mapping[str, np.ndarray], phases: Sequen
     for driver, cond in condition.items():
         ax.semilogy(pct, cond, color=styles[driver][0], linestyle=styles[driver][1],
                     label=f"{driver} driver" + (" (Eq. 4-21)" if driver == "thesis" else " (swimlib default)"))
-    _phase_lines(ax, phases)
+    phase_boundaries(ax, phases)
     ax.set_xlim(0, 100)
     ax.set_xlabel(CYCLE_XLABEL)
     ax.set_ylabel("Condition number of the Jacobian [-] (2-norm)")

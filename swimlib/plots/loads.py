@@ -7,7 +7,7 @@ from typing import Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from swimlib.plots.core import COLOURS, LABELS, OTHER_COLOURS, cycle_plot, legend_above
+from swimlib.plots.core import COLOURS, LABELS, OTHER_COLOURS, cycle_plot, legend_above, phase_boundaries
 
 AXES = ("X (lateral)", "Y (swimming dir.)", "Z (up)")
 
@@ -50,8 +50,7 @@ def pelvis_residuals(pct, residual_force, residual_moment, weight_N: float, phas
     cycle_plot(bx, pct, {**{f"M{a}": residual_moment[:, k] for k, a in enumerate(AXES)},
                          "|M|": np.linalg.norm(residual_moment, axis=1)},
                "Residual moment [N m]", title="Pelvis residual moment (global axes, about the pelvis COM)")
-    for _, a, _b in phases[1:]:
-        bx.axvline(a, color="0.5", linestyle=":", linewidth=1.0)
+    phase_boundaries(bx, phases)
     ax.set_xlabel("")
     fig.align_ylabels((ax, bx))
     return fig

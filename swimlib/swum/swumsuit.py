@@ -66,17 +66,14 @@ def _num(x) -> str:
     """Shortest exact text of a number (ints stay ints)."""
     if isinstance(x, (int, np.integer)):
         return str(int(x))
-    x = float(x)
-    if not np.isfinite(x):
-        raise ModelError(f"Swumsuit files take finite numbers only, got {x!r}.")
-    return repr(x)
+    return _nums([x])[0]
 
 
 def _nums(values) -> list:
     """`_num` of every value of a float array, checked and converted at once (a joint_motion.dat holds ~17,000)."""
     values = np.asarray(values, dtype=float)
     if not np.isfinite(values).all():
-        raise ModelError(f"Swumsuit files take finite numbers only, got {values[~np.isfinite(values)][0]!r}.")
+        raise ModelError(f"Swumsuit files take finite numbers only, got {float(values[~np.isfinite(values)][0])!r}.")
     return [repr(v) for v in values.tolist()]
 
 
