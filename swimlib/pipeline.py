@@ -15,6 +15,7 @@ every stage succeeded (:mod:`swimlib.runfolder`).
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swimlib import __version__, analysis, io, runfolder
+from swimlib import __version__, analysis, background, io, runfolder
 from swimlib import model as lhbm
 from swimlib.config import resolve
 from swimlib.errors import ConfigError, SwimlibError
@@ -120,10 +121,12 @@ def find_cycle(cfg: dict, trial) -> analysis.Cycle:
     return analysis.detect_cycle(t, hand[:, 2])
 
 
-def process_markers(cfg: dict, run_dir, out_dir=None) -> dict:
+def process_markers(cfg: dict, run_dir, out_dir=None, tasks=None) -> dict:
     """Stage 1: read both trials, fill gaps, low-pass filter, calibrate the static trial, build the LHBM.
 
-    Writes into ``out_dir`` (default ``run_dir``; stage 1 reads nothing from the run folder)."""
+    Writes into ``out_dir`` (default ``run_dir``; stage 1 reads nothing from the run folder). With ``tasks`` (a
+    :class:`swimlib.background.Tasks`) Winter's residual curves, which no later stage reads, are computed there: the
+    result's ``"background"`` maps ``residual_analysis.npz`` to its task, which the caller waits for."""
     from swimlib import markers
     from swimlib.markers import plausibility
 
@@ -149,7 +152,14 @@ def process_markers(cfg: dict, run_dir, out_dir=None) -> dict:
                         positions=dyn_proc.positions, raw_positions=dynamic.positions, time_s=dyn_proc.time_s,
                         rate_hz=dyn_proc.rate_hz, window_s=np.array(window_s),
                         static_labels=np.array(static_proc.labels), static_positions=static_proc.positions)
-    save_residual_analysis(run_dir / "residual_analysis.npz", dynamic, dyn_report)
+    residual = (run_dir / "residual_analysis.npz", dynamic, dyn_report)
+    if tasks is None:
+        save_residual_analysis(*residual)
+        pending = {}
+    else:
+        pending = {residual[0].name: tasks.submit(save_residual_analysis, *residual)}
+        log.debug("%s: the residual analysis runs %s", run_dir,
+                  "in a background process" if pending[residual[0].name].forked else "in line")
     _write_json(run_dir / "calibration.json", {"geometry": calib.geometry, "parameters": calib.parameters,
                                                 "static_frames_used": int(len(calib.used_frames)),
                                                 "subject": subject})
@@ -158,7 +168,8 @@ def process_markers(cfg: dict, run_dir, out_dir=None) -> dict:
                   "static": _report_summary(static_report), "dynamic_file": str(cfg["dynamic"]),
                   "static_file": str(cfg["static"]), "rate_hz": dyn_proc.rate_hz}
     _write_json(run_dir / "processing.json", processing)
-    return {"system": system, "calibration": calib, "cycle": cycle, "dynamic": dyn_proc, "report": dyn_report}
+    return {"system": system, "calibration": calib, "cycle": cycle, "dynamic": dyn_proc, "report": dyn_report,
+            "background": pending}
 
 
 def save_residual_analysis(path, trial, report: dict) -> Path:
@@ -712,21 +723,24 @@ def adopt(cfg: dict, run_dir, folders) -> list:
     return adopted
 
 
-def run(cfg: dict | None = None, run_dir=None, progress=None, reuse=()) -> Path:
+def run(cfg: dict | None = None, run_dir=None, progress=None, reuse=(), parallel: bool = True) -> Path:
     """Run the whole chain (no notebooks) into ``run_dir``; return it.
 
     The stages write into a temporary folder beside ``run_dir`` that replaces it only when all succeeded, so a
     failed run leaves a previous result untouched (:func:`swimlib.runfolder.staged`). A stage whose up-to-date
     results (valid manifest for this configuration and these inputs) are in one of the ``reuse`` folders is copied
-    from there instead of recomputed, e.g. stages 1-2 in a sweep over a fluid coefficient.
+    from there instead of recomputed, e.g. stages 1-2 in a sweep over a fluid coefficient. With ``parallel`` stage
+    1's residual analysis overlaps stages 2-4 in a forked process where that is safe (:mod:`swimlib.background`);
+    the files are the same either way. The manifests are written last, once every file is complete (nothing sees
+    the folder before it moves into place).
     """
     from swimlib.config import require_water    # free swimming: rho = 0 is for simulate only
     require_water(cfg)
     cfg = resolve(cfg)
     run_dir = Path(run_dir or default_run_dir(cfg))
     say = (lambda text: print(text, file=progress, flush=True)) if progress is not None else log.info
-    times, reused = {}, []
-    with runfolder.staged(run_dir) as work:
+    times, reused, outputs, pending = {}, [], {}, {}
+    with runfolder.staged(run_dir) as work, (background.tasks() if parallel else contextlib.nullcontext()) as pool:
         (work / "config.json").write_text(json.dumps(cfg, indent=1, sort_keys=True))
         for k, stage in enumerate(STAGES, 1):
             t0 = time.perf_counter()
@@ -739,14 +753,20 @@ def run(cfg: dict | None = None, run_dir=None, progress=None, reuse=()) -> Path:
                 continue
             say(f"[{k}/{len(STAGES)}] {stage} ...")
             before = set(_stage_outputs(work))
-            STAGE_FUNCTIONS[stage](cfg, work, work)
+            extra = {"tasks": pool} if stage == "markers" else {}
+            late = STAGE_FUNCTIONS[stage](cfg, work, work, **extra).get("background", {})
             times[f"{stage}_s"] = time.perf_counter() - t0
-            if stage == STAGES[-1]:
-                summary = read_json(work / "summary.json")
-                summary["stage_times_s"] = times
-                summary["reused_stages"] = reused
-                _write_json(work / "summary.json", summary)
-            write_manifest(stage, cfg, work, work, sorted(set(_stage_outputs(work)) - before))
+            outputs[stage] = sorted((set(_stage_outputs(work)) - before - set(pending)) | set(late))
+            pending.update(late)
+        for task in pending.values():
+            task.result()                    # re-raises the background work's error
+        if STAGES[-1] in outputs:
+            summary = read_json(work / "summary.json")
+            summary["stage_times_s"] = times
+            summary["reused_stages"] = reused
+            _write_json(work / "summary.json", summary)
+        for stage in outputs:                # (reused stages brought their manifests)
+            write_manifest(stage, cfg, work, work, outputs[stage])
     return run_dir
 
 

@@ -69,7 +69,7 @@ def test_a_sweep_computes_stages_1_2_once(tmp_path, monkeypatch):
     for stage in batch.SHARED_STAGES:
         original = pipeline.STAGE_FUNCTIONS[stage]
         monkeypatch.setitem(pipeline.STAGE_FUNCTIONS, stage,
-                            lambda *args, _f=original, _s=stage: (calls.append(_s), _f(*args))[1])
+                            lambda *args, _f=original, _s=stage, **kw: (calls.append(_s), _f(*args, **kw))[1])
     configs = sweep([0.5, 0.6, 0.7])
     outcomes = batch.run_batch(configs, [tmp_path / c["name"] for c in configs], workers=1, progress=None)
     assert all(o.ok for o in outcomes)

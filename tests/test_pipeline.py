@@ -1,10 +1,13 @@
 """The whole chain on the embedded default trial: balance, oracle, determinism, result-file contract, failures."""
 import json
+import subprocess
+import sys
+import threading
 
 import numpy as np
 import pytest
 
-from swimlib import config, pipeline
+from swimlib import background, config, pipeline
 from swimlib.errors import ConfigError, TrialError
 from swimlib.multibody import System, euler, kinematics
 from swimlib.multibody.dynamics import inverse_dynamics
@@ -125,6 +128,59 @@ def test_two_runs_give_identical_result_files(run_dir, tmp_path):
                     np.testing.assert_array_equal(a[key], b[key], err_msg=f"{name}:{key}")
         elif name != "config.json":
             assert _without_timings(run_dir / name) == _without_timings(second / name), name
+
+
+BACKGROUND_RUN = """
+import logging, sys
+from swimlib import config, pipeline
+logging.basicConfig(level=logging.DEBUG, format="%(message)s")
+pipeline.run(config.resolve(), sys.argv[1])
+def broken(*args):
+    raise RuntimeError("injected failure in the background")
+pipeline.save_residual_analysis = broken          # the forked worker inherits it
+try:
+    pipeline.run(config.resolve(), sys.argv[2])
+except RuntimeError as error:
+    print("raised:", error)
+"""
+
+
+def test_the_background_residual_analysis_gives_the_same_files_and_its_errors(tmp_path):
+    """`run` computes stage 1's residual analysis in a forked process (in a fresh interpreter: one thread); the
+    files equal those of the run in line, and an error there fails the run and leaves no folder behind."""
+    inline = pipeline.run(config.resolve(), tmp_path / "inline", parallel=False)
+    done = subprocess.run([sys.executable, "-c", BACKGROUND_RUN, str(tmp_path / "background"),
+                           str(tmp_path / "failed")], capture_output=True, text=True, check=True)
+    assert "residual analysis runs in a background process" in done.stderr
+    assert "raised: injected failure in the background" in done.stdout
+    assert not (tmp_path / "failed").exists()
+    names = sorted(str(p.relative_to(inline)) for p in inline.rglob("*") if p.is_file())
+    assert names == sorted(str(p.relative_to(tmp_path / "background"))
+                           for p in (tmp_path / "background").rglob("*") if p.is_file())
+    for name in names:
+        assert _without_timings(inline / name) == _without_timings(tmp_path / "background" / name), name
+
+
+def test_background_work_never_forks_beside_another_thread():
+    blocker = threading.Event()
+    other = threading.Thread(target=blocker.wait)
+    other.start()
+    try:
+        assert not background.fork_is_safe()
+        with background.tasks() as pool:
+            task = pool.submit(sum, [1, 2])
+        assert not task.forked and task.result() == 3       # done in line
+    finally:
+        blocker.set()
+        other.join()
+
+
+def test_a_background_task_returns_its_value_or_raises_its_error():
+    with background.tasks() as pool:
+        good, bad = pool.submit(sum, [1, 2]), pool.submit(int, "not a number")
+    assert good.result() == 3
+    with pytest.raises(ValueError, match="not a number"):
+        bad.result()
 
 
 def test_a_failed_run_leaves_the_previous_result_untouched(run_dir, tmp_path):

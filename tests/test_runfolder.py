@@ -30,9 +30,9 @@ def counter(monkeypatch):
     """How many times each stage function ran."""
     counts = {stage: 0 for stage in pipeline.STAGES}
     for stage, fn in list(pipeline.STAGE_FUNCTIONS.items()):
-        def wrapped(cfg, run_dir, out_dir=None, _fn=fn, _stage=stage):
+        def wrapped(cfg, run_dir, out_dir=None, _fn=fn, _stage=stage, **options):
             counts[_stage] += 1
-            return _fn(cfg, run_dir, out_dir)
+            return _fn(cfg, run_dir, out_dir, **options)
         monkeypatch.setitem(pipeline.STAGE_FUNCTIONS, stage, wrapped)
     return counts
 
