@@ -44,16 +44,17 @@ run_dir = ""
 # %%
 from pathlib import Path
 
-import matplotlib.pyplot as plt
-
 import swimlib.config
 import swimlib.pipeline as pipeline
-from swimlib.simulation import build, findings, plots, run, simulate
+from swimlib import plots
+from swimlib.plots import simulation as swim_plots
+from swimlib.simulation import build, findings, run, simulate
 
 cfg = swimlib.config.resolve(config)
 fluid = run.fluid_from_config(cfg)
 run_dir = Path(run_dir or pipeline.default_run_dir(cfg))
 SIMULATIONS = run_dir / "simulations"
+FIGURES = run_dir / "figures"
 variants = findings.standard_crawl_variants(cycles=cfg["cycles"], fluid=fluid, n_plates=cfg["plates"],
                                             n_sides=cfg["quads"], cache=SIMULATIONS)
 crawl = variants["baseline"]
@@ -74,16 +75,16 @@ for row in findings.published_comparison(crawl):
     print(f"{row[0]:45s} ours {row[1]!s:>10s}   Nakashima: {row[2]}")
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_speed({"standard crawl": crawl, "kick removed": variants["no_kick"]})
-plt.show()
+fig = swim_plots.plot_speed({"standard crawl": crawl, "kick removed": variants["no_kick"]})
+plots.show(fig, FIGURES / "05_speed_per_cycle.png")
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_trunk({"standard crawl": crawl, "kick removed": variants["no_kick"]})
-plt.show()
+fig = swim_plots.plot_trunk({"standard crawl": crawl, "kick removed": variants["no_kick"]})
+plots.show(fig, FIGURES / "05_trunk_standard_crawl.png")
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_thrust_split(crawl)
-plt.show()
+fig = swim_plots.plot_thrust_split(crawl)
+plots.show(fig, FIGURES / "05_thrust_split.png")
 
 # %% [markdown]
 # The last simulated cycle in 3D: SWUM's 21 segments, the water surface and the fluid force on every segment as an
@@ -144,8 +145,8 @@ pd.DataFrame(harmonic).T.round(2)
 pd.DataFrame(findings.active_drag_comparison(crawl), columns=["quantity", "ours", "reference"]).set_index("quantity")
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_stick(crawl)
-plt.show()
+fig = swim_plots.plot_stick(crawl)
+plots.show(fig, FIGURES / "05_stick_standard_crawl.png")
 
 # %% [markdown]
 # ## 3. The LHBM: the swimmer of the embedded default trial
@@ -171,9 +172,9 @@ print("pitch mean (deg)", round(s["pitch_mean_deg"], 1), " COM height mean (m)",
 print("base residual of our inverse dynamics on it below 1e-6 body weight:", s["base_residual_over_weight"] < 1e-6)
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_trunk({"LHBM default-trial swimmer": lhbm})
-plt.show()
+fig = swim_plots.plot_trunk({"LHBM default-trial swimmer": lhbm})
+plots.show(fig, FIGURES / "05_trunk_lhbm.png")
 
 # %% tags=["nbval-ignore-output"]
-fig = plots.plot_stick(lhbm)
-plt.show()
+fig = swim_plots.plot_stick(lhbm)
+plots.show(fig, FIGURES / "05_stick_lhbm.png")

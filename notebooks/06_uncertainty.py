@@ -50,6 +50,7 @@ seed = 20190701
 import pandas as pd
 
 from swimlib import analysis, pipeline, plots, uncertainty
+from swimlib.plots import uncertainty as uncertainty_plots
 
 cfg, run_dir = pipeline.prepare(config, run_dir, "inverse_dynamics")
 study = uncertainty.run_study(cfg, run_dir, samples=samples, seed=seed, workers=1, progress=None,
@@ -77,8 +78,8 @@ pd.DataFrame(study["varied"]["parameters"]).round(4)
 # knee flexion +, ankle plantarflexion +), shaded: the 5-95 % band of the samples at each instant of the cycle.
 
 # %% tags=["nbval-ignore-output"]
-fig, axes = uncertainty.band_figure(run_dir, "torque", phases=phases)
-plots.show(fig, FIGURES / "fig06_1_torque_bands.png")      # saved and shown: one rendering
+fig, axes = uncertainty_plots.band_figure(run_dir, "torque", phases=phases)
+plots.show(fig, FIGURES / "06_torque_bands.png")      # saved and shown: one rendering
 
 # %% [markdown]
 # ## 2. Table 7-1 with intervals
@@ -98,8 +99,8 @@ uncertainty.table7_1_intervals(study)
 # ranking of the few strongest only, or rerun with `--samples 200`.
 
 # %% tags=["nbval-ignore-output"]
-fig, ax = uncertainty.sensitivity_figure(study)
-plots.show(fig, FIGURES / "fig06_2_sensitivity.png")
+fig, ax = uncertainty_plots.sensitivity_figure(study)
+plots.show(fig, FIGURES / "06_sensitivity.png")
 
 # %%
 uncertainty.sensitivity_table(study, top=6).round(2)

@@ -695,40 +695,5 @@ def hip_comparison(study: dict):
     return pd.DataFrame(rows).round(2)
 
 
-def band_figure(run_dir, kind: str = "torque", phases=None):
-    """Fig. 7-2 (``kind="torque"``) or Fig. 7-1 (``"force"``) of the nominal run with the study's 5-95 % bands
-    (shaded, side colours) around the curves; ``(fig, axes)``."""
-    from swimlib import plots
-
-    run_dir = Path(run_dir)
-    nominal = pipeline.read_csv(run_dir / "joint_loads.csv")
-    band = bands(run_dir)
-    fig, axes = plots.lower_limb_figure(nominal["cycle_pct"], nominal, kind, phases=phases)
-    unit = {"torque": "torque_Nm", "force": "force_N"}[kind]
-    for ax, joint in zip(axes, ("hip", "knee", "ankle")):
-        for side in ("right", "left"):
-            name = f"{joint}_{side}_{unit}"
-            ax.fill_between(band["cycle_pct"], band[f"{name}_p5"], band[f"{name}_p95"], color=plots.COLOURS[side],
-                            alpha=0.2, linewidth=0)
-    return fig, axes
-
-
-def sensitivity_figure(study: dict, top: int = 12):
-    """Bar chart of the parameters ranked by the mean |Spearman rho| with the peak-to-peak of the twelve
-    joint-load columns (the ``top`` largest); ``(fig, ax)``."""
-    import matplotlib.pyplot as plt
-
-    ranking = sensitivity_ranking(study).head(top)
-    groups = {p["name"]: p["group"] for p in study["varied"]["parameters"]}
-    colours = {"fluid": "#1f5fa8", "mass": "#c0392b", "com": "#e9a23b", "inertia": "#6a4c93", "markers": "#2a9d8f"}
-    fig, ax = plt.subplots(figsize=(7.0, 0.35 * len(ranking) + 1.2))
-    ax.barh(ranking.index[::-1], ranking.values[::-1], color=[colours[groups[n]] for n in ranking.index[::-1]])
-    ax.set_xlabel("mean |Spearman rank correlation| with the joint-load peak-to-peak [-]")
-    ax.set_ylabel("varied parameter [-]")
-    ax.set_xlim(0, 1)
-    ax.set_title(f"What moves the joint loads ({study['samples']} samples)")
-    return fig, ax
-
-
 __all__ = ["run_study", "plan", "parse_ranges", "groups_of", "draw", "sample_columns", "evaluate_chunk", "load",
-           "bands", "table7_1_intervals", "sensitivity_ranking", "sensitivity_table", "hip_comparison", "band_figure", "sensitivity_figure", "UncertaintyError", "GROUPS", "LOAD_COLUMNS"]
+           "bands", "table7_1_intervals", "sensitivity_ranking", "sensitivity_table", "hip_comparison", "UncertaintyError", "GROUPS", "LOAD_COLUMNS"]

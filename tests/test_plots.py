@@ -211,7 +211,7 @@ def test_thrust_split_shows_every_bar_whole_and_speed_has_whole_cycles():
     the arms' 27 N stack had pinned the axis to 27.07 N, cutting the bar; cycles are counted 1, 2, 3."""
     from types import SimpleNamespace
 
-    from swimlib.simulation import plots as sim_plots
+    from swimlib.plots import simulation as sim_plots
     table = {"arms": {"normal": 27.07, "tangential": -4.40, "added_mass": -0.39, "buoyancy": 5.5e-17},
              "legs": {"normal": -4.55, "tangential": -12.39, "added_mass": 11.26, "buoyancy": 0.0},
              "trunk": {"normal": -3.04, "tangential": -12.89, "added_mass": -0.62, "buoyancy": 3.5e-15}}
@@ -219,6 +219,7 @@ def test_thrust_split_shows_every_bar_whole_and_speed_has_whole_cycles():
     low, high = ax.get_ylim()
     assert high > 27.07 + 0.5 and low < -(12.39 + 4.55) - 0.5                  # margins beyond both stacks
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["normal", "tangential", "added mass"]
+    assert plots.unlabelled_axes(ax.figure) == []                              # notebook 05 saves it
     speed = SimpleNamespace(summary={"mean_speed_per_cycle_m_s": [0.24, 0.96, 1.07, 1.09, 1.10]})
     ax = sim_plots.plot_speed({"standard crawl": speed}).axes[0]
     assert all(float(t).is_integer() for t in ax.get_xticks())
@@ -228,7 +229,7 @@ def test_free_swimming_figures_are_laid_out_without_overlaps():
     """Notebook 05's trunk and stick figures (fixed margins, no tight_layout): no two axes, with their tick labels,
     labels and titles, overlap; the stick views share one Z scale and, per row, one horizontal scale."""
     from swimlib.simulation import Fluid, build, simulate
-    from swimlib.simulation import plots as sim_plots
+    from swimlib.plots import simulation as sim_plots
 
     tree, y0, steps, _ = build("standard_crawl", 12)
     sim = simulate(tree, y0, Fluid(), 1, steps)
@@ -237,8 +238,11 @@ def test_free_swimming_figures_are_laid_out_without_overlaps():
     for fig in (stick, trunk):
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()
-        assert _overlaps([ax.get_tightbbox(renderer) for ax in fig.axes]) == []
+        assert _overlaps([ax.get_tightbbox(renderer) for ax in fig.axes] +
+                         [legend.get_window_extent(renderer) for legend in fig.legends]) == []
         assert all(0 <= v <= 1 for ax in fig.axes for v in ax.get_position().extents)   # inside the figure
+    assert [t.get_text() for t in stick.legends[0].get_texts()] == ["right side", "left side", "head and trunk",
+                                                                   "water surface"]
     axes = np.array(stick.axes).reshape(2, 6)
     assert {ax.get_ylim() for ax in axes.flat} == {(-1.0, 0.6)}
     assert [{ax.get_xlim() for ax in row} for row in axes] == [{(-1.4, 1.4)}, {(-0.9, 0.9)}]

@@ -74,6 +74,7 @@ def plot_thrust_split(sim, ax=None):
         bottom_pos += np.maximum(values, 0)
         bottom_neg += np.minimum(values, 0)
     ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("segment group")
     ax.set_ylabel("mean forward force [N]")
     ax.set_title("Forward fluid force by group and component (last cycle)")
     ax.legend(fontsize=8)
@@ -83,7 +84,7 @@ def plot_thrust_split(sim, ax=None):
 def plot_stick(sim, percent=(0, 17, 33, 50, 67, 83), axes=None):
     """Side (forward vs Z) and front (lateral vs Z) stick figures of the simulated swimmer at instants of the last
     cycle: every segment drawn through its plate centres, forward travel removed (whole-body COM at 0), the water
-    surface Z = 0. Red right, blue left, black midline."""
+    surface Z = 0. Red right, blue left, black head and trunk (a legend above says so)."""
     import matplotlib.pyplot as plt
 
     tree, traj = sim.tree, sim.trajectory
@@ -118,5 +119,10 @@ def plot_stick(sim, percent=(0, 17, 33, 50, 67, 83), axes=None):
             if col == 0:
                 ax.set_ylabel("Z [m]", fontsize=7)
             ax.set_title(f"{pct:.0f} % ({'side' if row == 0 else 'front'})", fontsize=8)
-    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.1, top=0.94, wspace=0.15, hspace=0.45)  # tight_layout: +0.3 s
+    from matplotlib.lines import Line2D
+    keys = [("tab:red", 2, "right side"), ("tab:blue", 2, "left side"), ("k", 2, "head and trunk"),
+            ("tab:cyan", 0.8, "water surface")]
+    fig.legend([Line2D([], [], color=c, lw=w) for c, w, _ in keys], [t for *_, t in keys], loc="upper center",
+               ncol=len(keys), fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1.0))
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.1, top=0.88, wspace=0.15, hspace=0.45)  # tight_layout: +0.3 s
     return fig
