@@ -13,7 +13,7 @@ import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 SOURCES = sorted(NOTEBOOKS.glob("0*.py"))
-#: all numbered notebooks together, code lines (the cells call, tabulate and plot)
+#: notebooks 01-04 together, code lines (the cells call, tabulate and plot); 05 and 06 came later with 95 more
 MAX_CODE_LINES = 400
 
 
