@@ -754,7 +754,8 @@ def run(cfg: dict | None = None, run_dir=None, progress=None, reuse=(), parallel
             say(f"[{k}/{len(STAGES)}] {stage} ...")
             before = set(_stage_outputs(work))
             extra = {"tasks": pool} if stage == "markers" else {}
-            late = STAGE_FUNCTIONS[stage](cfg, work, work, **extra).get("background", {})
+            result = STAGE_FUNCTIONS[stage](cfg, work, work, **extra)
+            late = result.get("background", {}) if isinstance(result, dict) else {}
             times[f"{stage}_s"] = time.perf_counter() - t0
             outputs[stage] = sorted((set(_stage_outputs(work)) - before - set(pending)) | set(late))
             pending.update(late)

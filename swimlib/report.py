@@ -31,7 +31,7 @@ logger = logging.getLogger(__name__)
 #: the kernels' numerics are small per-frame systems: BLAS threads only cost time (defaults for every kernel)
 KERNEL_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 #: the kernels draw with the backend of a notebook in Jupyter, whatever MPLBACKEND says in this process (Agg under
-#: the tests): ``plt.show()`` figures (notebook 05) are in the report as in the committed notebooks
+#: the tests): a figure a cell leaves open or shows with ``plt.show()`` is in the report as in JupyterLab
 KERNEL_MPLBACKEND = "module://matplotlib_inline.backend_inline"
 
 

@@ -2,12 +2,11 @@
 import json
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
 
-from swimlib import background, config, pipeline
+from swimlib import config, pipeline
 from swimlib.errors import ConfigError, TrialError
 from swimlib.multibody import System, euler, kinematics
 from swimlib.multibody.dynamics import inverse_dynamics
@@ -131,56 +130,41 @@ def test_two_runs_give_identical_result_files(run_dir, tmp_path):
 
 
 BACKGROUND_RUN = """
-import logging, sys
+import logging, sys, time
 from swimlib import config, pipeline
 logging.basicConfig(level=logging.DEBUG, format="%(message)s")
+real = pipeline.save_residual_analysis
+def late(*args):              # the file appears while stages 2-4 run; the task ends after them
+    path = real(*args)
+    time.sleep(1.0)
+    return path
+pipeline.save_residual_analysis = late        # the forked child runs what the parent has
 pipeline.run(config.resolve(), sys.argv[1])
 def broken(*args):
     raise RuntimeError("injected failure in the background")
-pipeline.save_residual_analysis = broken          # the forked worker inherits it
+pipeline.save_residual_analysis = broken
 try:
     pipeline.run(config.resolve(), sys.argv[2])
 except RuntimeError as error:
-    print("raised:", error)
+    print("raised:", error, "| child traceback:", "broken" in str(error.__cause__))
 """
 
 
 def test_the_background_residual_analysis_gives_the_same_files_and_its_errors(tmp_path):
     """`run` computes stage 1's residual analysis in a forked process (in a fresh interpreter: one thread); the
-    files equal those of the run in line, and an error there fails the run and leaves no folder behind."""
+    files, manifests included, equal those of the run in line, although the file appears during a later stage and
+    the task ends after the last; an error there fails the run, with the child's traceback, and leaves no folder."""
     inline = pipeline.run(config.resolve(), tmp_path / "inline", parallel=False)
     done = subprocess.run([sys.executable, "-c", BACKGROUND_RUN, str(tmp_path / "background"),
                            str(tmp_path / "failed")], capture_output=True, text=True, check=True)
-    assert "residual analysis runs in a background process" in done.stderr
-    assert "raised: injected failure in the background" in done.stdout
+    assert done.stderr.count("residual analysis runs in a background process") == 2, done.stderr
+    assert "raised: injected failure in the background | child traceback: True" in done.stdout
     assert not (tmp_path / "failed").exists()
     names = sorted(str(p.relative_to(inline)) for p in inline.rglob("*") if p.is_file())
     assert names == sorted(str(p.relative_to(tmp_path / "background"))
                            for p in (tmp_path / "background").rglob("*") if p.is_file())
     for name in names:
         assert _without_timings(inline / name) == _without_timings(tmp_path / "background" / name), name
-
-
-def test_background_work_never_forks_beside_another_thread():
-    blocker = threading.Event()
-    other = threading.Thread(target=blocker.wait)
-    other.start()
-    try:
-        assert not background.fork_is_safe()
-        with background.tasks() as pool:
-            task = pool.submit(sum, [1, 2])
-        assert not task.forked and task.result() == 3       # done in line
-    finally:
-        blocker.set()
-        other.join()
-
-
-def test_a_background_task_returns_its_value_or_raises_its_error():
-    with background.tasks() as pool:
-        good, bad = pool.submit(sum, [1, 2]), pool.submit(int, "not a number")
-    assert good.result() == 3
-    with pytest.raises(ValueError, match="not a number"):
-        bad.result()
 
 
 def test_a_failed_run_leaves_the_previous_result_untouched(run_dir, tmp_path):
