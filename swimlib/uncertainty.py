@@ -37,10 +37,10 @@ non-linearity). With independent inputs, rho^2 approximates each parameter's sha
 
 Samples are evaluated in chunks (in-process batches per worker) as tasks of ``swimlib.batch.Executor``. A chunk whose
 worker dies is rescheduled by Dask on another worker, a chunk that raises is retried once; a chunk that still fails
-is counted as lost, and a sample that raises is lost alone. The study reports how many samples it used. The random draws depend only on the seed and the sample index (not on the number of
-workers or chunks): the same seed gives the same files. ``manifest_uncertainty.json``, written after them, records
-what they depend on (:func:`study_key`); ``run_study(..., reuse=True)`` (notebook 06) reads a matching study
-instead of rerunning it.
+is counted as lost, and a sample that raises is lost alone. The study reports how many samples it used. The
+random draws depend only on the seed and the sample index (not on the number of workers or chunks): the same seed
+gives the same files. ``manifest_uncertainty.json``, written after them, records what they depend on
+(:func:`study_key`); ``run_study(..., reuse=True)`` (notebook 06) reads a matching study instead of rerunning it.
 """
 from __future__ import annotations
 
@@ -696,4 +696,5 @@ def hip_comparison(study: dict):
 
 
 __all__ = ["run_study", "plan", "parse_ranges", "groups_of", "draw", "sample_columns", "evaluate_chunk", "load",
-           "bands", "table7_1_intervals", "sensitivity_ranking", "sensitivity_table", "hip_comparison", "UncertaintyError", "GROUPS", "LOAD_COLUMNS"]
+           "bands", "table7_1_intervals", "sensitivity_ranking", "sensitivity_table", "hip_comparison",
+           "UncertaintyError", "GROUPS", "LOAD_COLUMNS"]
