@@ -44,6 +44,8 @@ run_dir = ""
 # %%
 from pathlib import Path
 
+import pandas as pd
+
 import swimlib.config
 import swimlib.pipeline as pipeline
 from swimlib import plots
@@ -71,8 +73,7 @@ print("cycles", cfg["cycles"], "steps per cycle", crawl.trajectory.steps_per_cyc
 # %%
 print("mean speed per cycle (m/s):", [round(v, 3) for v in crawl.summary["mean_speed_per_cycle_m_s"]])
 print("heading of the travel (deg from +Y):", round(crawl.summary["heading_deg"], 1))
-for row in findings.published_comparison(crawl):
-    print(f"{row[0]:45s} ours {row[1]!s:>10s}   Nakashima: {row[2]}")
+pd.DataFrame(findings.published_comparison(crawl), columns=["quantity", "ours", "Nakashima"]).set_index("quantity")
 
 # %% tags=["nbval-ignore-output"]
 fig = swim_plots.plot_speed({"standard crawl": crawl, "kick removed": variants["no_kick"]})
@@ -109,19 +110,14 @@ HTML(animation_html(sim_dir, frames=40, dpi=64))
 # ## 2. What the kick does; what rolls the body
 # With the legs held in their mean posture the lower body sinks and the body pitches head up, as Nakashima reports
 # ("the flutter kick mainly lifts the lower half of the body"); the speed collapses, because the sunken legs are
-# dragged broadside (their normal drag, printed below, grows about fourfold). The roll-moment budget splits the fluid moment about the whole-body COM along the trunk's
-# long axis by component.
+# dragged broadside (their normal drag, in the second table below, grows about fourfold). The roll-moment budget
+# splits the fluid moment about the whole-body COM along the trunk's long axis by component.
 
 # %%
-print(f"{'quantity':34s} {'baseline':>10s} {'no kick':>10s}")
-for row in findings.comparison_table(variants):
-    print(f"{row[0]:34s} {row[1]:10.3f} {row[2]:10.3f}")
-for name, sim in variants.items():
-    legs = sim.summary["forward_force_mean_N"]["legs"]
-    print(f"{name:9s} legs' mean forward force (N):", {c: round(v, 1) for c, v in legs.items()})
-budget = findings.roll_moment_budget(crawl)
-for component, value in budget.items():
-    print(f"roll moment {component:12s} RMS {value['rms_Nm']:6.2f} N m, peak {value['peak_Nm']:6.2f} N m")
+display(pd.DataFrame(findings.comparison_table(variants), columns=["quantity", *variants]).set_index("quantity"))
+display(pd.DataFrame({name: sim.summary["forward_force_mean_N"]["legs"] for name, sim in variants.items()})
+        .rename_axis("legs' mean forward force (N)").round(1))
+pd.DataFrame(findings.roll_moment_budget(crawl)).T.rename_axis("roll moment (N m)").round(2)
 
 # %% [markdown]
 # **What rolls the body.** Nakashima reports that buoyancy gives the main wave of the roll. Below, the same crawl with
@@ -129,8 +125,6 @@ for component, value in budget.items():
 # component's roll moment does on the first-harmonic roll wave per cycle (> 0 drives the wave, < 0 damps it).
 
 # %%
-import pandas as pd
-
 roll = findings.roll_variants(cycles=cfg["cycles"], fluid=fluid, baseline=crawl, cache=SIMULATIONS)
 display(pd.DataFrame(findings.roll_comparison(roll), columns=["quantity", *roll]).set_index("quantity"))
 harmonic = findings.roll_harmonics(roll["baseline"])["roll_moment_first_harmonic"]
