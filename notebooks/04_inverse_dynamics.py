@@ -132,7 +132,7 @@ table71.round(1)
 # %% [markdown]
 # **Reading the table.** The pattern the thesis describes is there: loads decrease from the hip to the ankle, and the
 # ankle torques are an order of magnitude below the hip and knee torques. The magnitudes are close to the thesis' for
-# the hip torque (amplitude 0.9-0.95 of Table 7-1, peak 0.7-0.9) and the knee's peak torque (0.75-0.85), lower for
+# the hip torque (amplitude 0.9-0.95 of Table 7-1, peak 0.7-0.9) and the knee's peak torque (0.75-0.86), lower for
 # the knee's amplitude (0.6-0.8) and the ankle (0.3-0.55); the intersegmental force peaks are 0.35-0.5 of the
 # thesis': more than 2x apart, a finding. What we checked: our chain is not what lowers them (the generator's true hip
 # force peaks at 104 N, the chain recovers 99 N); the thesis' 10-18 Hz filtering of the same noisy markers raises
@@ -164,8 +164,8 @@ print(f"hip torque peak-to-peak [N m]: ours left {hip.loc['left', 'ours']:.1f}, 
 
 # %% [markdown]
 # The thesis found its hip amplitudes (105-107 N m) close to Nakashima's 113.5 N m and took that as "some
-# confidence". On the default trial our hip amplitudes are 0.85-0.9 of Nakashima's: the same order, a little lower. That agreement is about magnitudes only: Nakashima's swimmer,
-# the thesis' and ours are different swimmers.
+# confidence". On the default trial our hip amplitudes are 0.85-0.9 of Nakashima's: the same order, a little lower.
+# That agreement is about magnitudes only: Nakashima's swimmer, the thesis' and ours are different swimmers.
 
 # %% [markdown]
 # ## 5. Pelvis residuals
@@ -294,7 +294,7 @@ print(f"agreement below 1e-9: {max(differences.values()) < 1e-9}; the pipeline's
 # - On the default trial (a free-swimming simulation of SWUM's crawl on the thesis subject's model) the lower-limb
 #   loads follow the thesis' qualitative pattern (largest at the hip, decreasing to the ankle; ankle torques an order
 #   of magnitude below hip and knee). The hip torque amplitudes are 0.85-0.95 of the thesis' Table 7-1 and of
-#   Nakashima et al.'s 113.5 N m; knee and ankle torques are lower (0.3-0.85) and the force peaks 0.35-0.5 of the
+#   Nakashima et al.'s 113.5 N m; knee and ankle torques are lower (0.3-0.86) and the force peaks 0.35-0.5 of the
 #   thesis' (Section 3 says what we found about that gap).
 # - The pelvis residual is small (5 % of body weight RMS, from marker noise through the filter), so motion and fluid
 #   forces are consistent; the recovered torques match the generator's true torques to a few % of their range.

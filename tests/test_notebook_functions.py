@@ -228,6 +228,24 @@ def test_kick_torque_table_signs():
     assert table.loc["knee right", "expected"] == "- / +"
 
 
+def test_the_ratios_notebook_04_quotes_are_those_of_the_default_run(run):
+    """Notebook 04's Section 3, Section 4 and summary (and notebook 06) quote these ratios of the default run to the
+    thesis' Table 7-1 and to Nakashima et al. (2015), to two decimals: a change of the numbers must come with one of
+    the text."""
+    from swimlib.uncertainty import nakashima_2015_hip_p2p
+
+    table = analysis.table7_1_comparison(run["summary"]["table7_1"], analysis.read_thesis_table("table7_1_peaks"))
+    quoted = {("hip", "torque_peak_to_peak_Nm"): (0.90, 0.95), ("hip", "peak_torque_Nm"): (0.70, 0.90),
+              ("knee", "peak_torque_Nm"): (0.75, 0.86), ("knee", "torque_peak_to_peak_Nm"): (0.60, 0.80),
+              ("ankle", "peak_torque_Nm"): (0.30, 0.55), ("ankle", "torque_peak_to_peak_Nm"): (0.30, 0.55),
+              **{(joint, "peak_force_N"): (0.35, 0.50) for joint in ("hip", "knee", "ankle")}}
+    for (joint, column), (low, high) in quoted.items():
+        ratios = table.loc[joint, (column, "ratio")].round(2)
+        assert ratios.between(low, high).all(), (joint, column, ratios.tolist())
+    hip = table.loc["hip", ("torque_peak_to_peak_Nm", "ours")] / nakashima_2015_hip_p2p()
+    assert hip.round(2).between(0.85, 0.90).all(), hip.tolist()
+
+
 def test_table7_1_comparison_ratio_and_difference():
     ours = [{"joint": "hip", "side": "left", "peak_force_N": 300.0, "force_peak_to_peak_N": 200.0,
              "peak_torque_Nm": -50.0, "torque_peak_to_peak_Nm": 100.0, "torque_peak_sense": "flexion"}]

@@ -161,3 +161,43 @@ def test_swum_crawl_trial_poses_are_the_simulated_bodies():
     res = simulated.swim(subj.system, motion.CrawlDesign(), 0.3, 0.3, -5.5, warmup_cycles=1,
                          angles_of_tau=simulated.swum_crawl_angles(subj.system))
     assert simulated.posing_error(subj.system, res) < 1e-9
+
+
+def test_the_generator_regenerates_the_embedded_default_trial(tmp_path):
+    """`python -m swimlib.synthetic` (the free swim, about 20 s) gives the embedded default trial back from its seed:
+    the trial files as written, the ground truth and the recorded recipe to 1e-9 of each array's scale (the same
+    machine gives them bit for bit; another one's floating-point paths may move the last bits)."""
+    import json
+
+    from swimlib.io import read_trial
+    from swimlib.synthetic.generator import DEFAULT_DIR, DEFAULT_SEED, generate
+
+    generate(seed=DEFAULT_SEED, out_dir=tmp_path, free_swimming=True)
+    for name in ("static.tsv", "static.c3d", "dynamic.tsv", "dynamic.c3d"):
+        saved, again = read_trial(DEFAULT_DIR / name), read_trial(tmp_path / name)
+        assert saved.labels == again.labels, name
+        np.testing.assert_allclose(again.positions, saved.positions, atol=2e-6, equal_nan=True, err_msg=name)
+    saved, again = np.load(DEFAULT_DIR / "ground_truth.npz"), np.load(tmp_path / "ground_truth.npz")
+    assert saved.files == again.files
+    for key in saved.files:
+        if saved[key].dtype.kind == "f":
+            scale = max(1.0, float(np.nanmax(np.abs(saved[key]), initial=0.0)))
+            np.testing.assert_allclose(again[key], saved[key], rtol=0, atol=1e-9 * scale, equal_nan=True, err_msg=key)
+        else:
+            np.testing.assert_array_equal(again[key], saved[key], err_msg=key)
+
+    def numbers(value, path="subject.json"):
+        if isinstance(value, dict):
+            return [x for k in sorted(value) for x in numbers(value[k], f"{path}/{k}")]
+        if isinstance(value, list):
+            return [x for k, v in enumerate(value) for x in numbers(v, f"{path}/{k}")]
+        return [(path, value)]
+
+    recorded = numbers(json.loads((DEFAULT_DIR / "subject.json").read_text()))
+    regenerated = numbers(json.loads((tmp_path / "subject.json").read_text()))
+    assert [p for p, _ in recorded] == [p for p, _ in regenerated]
+    for (path, a), (_, b) in zip(recorded, regenerated):
+        if isinstance(a, float):
+            assert b == pytest.approx(a, rel=1e-9, abs=1e-12), path
+        else:
+            assert a == b, path

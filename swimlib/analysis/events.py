@@ -138,7 +138,8 @@ def vertical_extrema(time, z, min_prominence_m: float = 0.03, min_separation_s: 
 
     The signal is smoothed with a centred moving average of ``smooth_s`` (noise), extrema are found with
     `swimlib.analysis.peaks.find_peaks` (SciPy's rule: prominence >= ``min_prominence_m``, separation >=
-    ``min_separation_s``) and refined by a parabola to sub-frame times. Thesis Table 5-1 ("foot reaches top/bottom of sweep").
+    ``min_separation_s``) and refined by a parabola to sub-frame times. Thesis Table 5-1 ("foot reaches top/bottom
+    of sweep").
 
     Returns
     -------

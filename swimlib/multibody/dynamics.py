@@ -23,9 +23,7 @@ from swimlib.errors import ConvergenceError
 from swimlib.multibody import euler, treesolve
 from swimlib.multibody.euler import matvec
 from swimlib.multibody.kinematics import SystemBlocks, system_blocks, tree_levels
-from swimlib.multibody.linalg import cross as _cross
 from swimlib.multibody.linalg import mtv as _mtv
-from swimlib.multibody.linalg import mv as _mv
 
 
 def mass_blocks(system):
@@ -56,14 +54,8 @@ def _external(system, n, force_global, moment_local):
 def generalized_forces(system, qd, force_global=None, moment_local=None):
     """``g`` (n, n_bodies, 6): gravity + global force at the COM; LOCAL moment minus ``omega' x J' omega'``."""
     qd = np.asarray(qd, dtype=float)
-    n = qd.shape[0]
-    force_global, moment_local = _external(system, n, force_global, moment_local)
-    mass, inertia = _mass_properties(system)
-    w = qd[..., 3:]
-    g = np.empty((n, system.n_bodies, 6))
-    g[..., :3] = mass[None, :, None] * system.gravity + force_global
-    g[..., 3:] = moment_local - _cross(w, _mv(inertia, w))
-    return g
+    force_global, moment_local = _external(system, qd.shape[0], force_global, moment_local)
+    return treesolve.last(_applied_first(system, qd, None, force_global, moment_local))
 
 
 def jacobian_blocks(system, q, driver="regular"):
@@ -205,22 +197,18 @@ def _multipliers(blocks, fac, lam_c, base_rhs):
     return lam
 
 
-def _mass_properties(system):
-    """Masses (n_bodies,) and COM inertias (n_bodies, 3, 3) of ``system``."""
-    return np.array([b.mass for b in system.bodies]), np.array([b.inertia_local for b in system.bodies])
-
-
 def _applied_first(system, qd, qdd, force_global, moment_local):
     """``g - M qddot`` of Eq. (4-25) body by body, components first (6, n_bodies, n): gravity + global force
-    - m a (global), local moment - omega' x J' omega' - J' omega'_dot."""
-    mass, inertia = _mass_properties(system)
-    J = np.transpose(inertia, (1, 2, 0))[..., None]                 # (3, 3, bodies, 1)
-    w, wd = treesolve.first(qd[..., 3:]), treesolve.first(qdd[..., 3:])
+    - m a (global), local moment - omega' x J' omega' - J' omega'_dot; ``g`` alone with ``qdd`` None."""
+    mass = np.array([b.mass for b in system.bodies])
+    J = np.transpose(np.array([b.inertia_local for b in system.bodies]), (1, 2, 0))[..., None]   # (3, 3, bodies, 1)
+    w = treesolve.first(qd[..., 3:])
     g = np.empty((6, system.n_bodies, qd.shape[0]))
     g[:3] = (mass[:, None] * system.gravity).T[..., None] + treesolve.first(force_global)
-    g[:3] -= mass[:, None] * treesolve.first(qdd[..., :3])
     g[3:] = treesolve.first(moment_local) - treesolve.cross(w, treesolve.mv(J, w))
-    g[3:] -= treesolve.mv(J, wd)
+    if qdd is not None:
+        g[:3] -= mass[:, None] * treesolve.first(qdd[..., :3])
+        g[3:] -= treesolve.mv(J, treesolve.first(qdd[..., 3:]))
     return g
 
 
@@ -269,7 +257,8 @@ def joint_loads(system, kin, blocks, lam, moment_distal_com=None):
     lam_joints = lam[:, 6:].reshape(n, len(system.joints), 6)
     if moment_distal_com is not None:
         force, moment_com = lam_joints[..., :3], moment_distal_com
-    elif blocks.structured:   # J_dist = [[-I, Q], [0, W]]: -J_dist^T lambda = [lambda_pos; -(Q^T lambda_pos + W^T lambda_rot)]
+    elif blocks.structured:   # J_dist = [[-I, Q], [0, W]]:
+        # -J_dist^T lambda = [lambda_pos; -(Q^T lambda_pos + W^T lambda_rot)]
         force = np.ascontiguousarray(lam_joints[..., :3])
         mv_t = "...ji,...j->...i"
         moment_com = -(np.einsum(mv_t, blocks.dist_pos_w, force)

@@ -31,9 +31,8 @@ def first(x):
     return np.ascontiguousarray(np.transpose(x, (2, 1, 0)))
 
 
-def last(x):
-    """(k, m, n) -> (n, m, k) contiguous (the inverse of :func:`first`)."""
-    return np.ascontiguousarray(np.transpose(x, (2, 1, 0)))
+#: (k, m, n) -> (n, m, k) contiguous: the inverse of :func:`first`, which is its own inverse
+last = first
 
 
 def mtv(m, v):

@@ -68,16 +68,6 @@ def _rot(p):
                            [e1 * e3 - e0 * e2, e2 * e3 + e0 * e1, e0 * e0 + e3 * e3 - 0.5]])
 
 
-def _rot_many(p):
-    """:func:`_rot` of many quaternions (n, 4) -> (n, 3, 3), the same arithmetic."""
-    e0, e1, e2, e3 = p.T
-    A = np.empty((len(p), 3, 3))
-    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2] = e0 * e0 + e1 * e1 - 0.5, e1 * e2 - e0 * e3, e1 * e3 + e0 * e2
-    A[:, 1, 0], A[:, 1, 1], A[:, 1, 2] = e1 * e2 + e0 * e3, e0 * e0 + e2 * e2 - 0.5, e2 * e3 - e0 * e1
-    A[:, 2, 0], A[:, 2, 1], A[:, 2, 2] = e1 * e3 - e0 * e2, e2 * e3 + e0 * e1, e0 * e0 + e3 * e3 - 0.5
-    return 2.0 * A
-
-
 def _rows(arrays: dict) -> dict:
     """The same arrays with the vector components last: (3, P) -> (P, 3) views; (3, 3, P) axes -> e_depth,
     e_width, e_axis (P, 3)."""
@@ -319,10 +309,9 @@ class Equations:
             fraction = np.array([s["fraction"] for s in steps])
             # -M_k a_k with the complete plate acceleration a_k (added_mass_tensors' M_k, applied without forming it)
             a_plate = a_lin + cross(np.broadcast_to(alpha, rho.shape), rho) + plates["c"]
-            e_d, e_w, k = plates["e_depth"], plates["e_width"], self.kernel
-            a_d, a_w = np.einsum("npk,npk->np", a_plate, e_d), np.einsum("npk,npk->np", a_plate, e_w)
-            forces["added_mass"] = -(k.added_scale * fraction)[..., None] * ((k.b2 * a_d)[..., None] * e_d
-                                                                           + (k.a2 * a_w)[..., None] * e_w)
+            first = lambda x: np.moveaxis(x, -1, 0)                              # noqa: E731  (n, P, 3) -> (3, n, P)
+            axes = np.stack([first(plates["e_depth"]), first(plates["e_width"])], axis=1)
+            forces["added_mass"] = np.moveaxis(self.kernel.added_mass(axes, first(a_plate), fraction), 0, -1)
         else:
             fraction = np.zeros(rho.shape[:2])
         return {"x": b["x"], "A": b["A"], "v": b["v"], "w": b["w"], "a": a_body, "alpha": alpha + b["e"],
@@ -335,7 +324,7 @@ class Equations:
         t = self.tree
         y = np.asarray(y, float)
         r, p, v, w = y[..., None, 0:3], y[..., 3:7], y[..., None, 7:10], y[..., None, 10:13]
-        A = _rot(p) if y.ndim == 1 else _rot_many(p)
+        A = _rot(p) if y.ndim == 1 else euler.rotation_matrix(p)
         # (..., 5, B, 3): p, p_dot, p_ddot, w, w_dot in global axes
         rel = self.relative[phase] @ np.swapaxes(A, -1, -2)[..., None, :, :]
         d, u, acc, wr, wdr = np.moveaxis(rel, -3, 0)

@@ -283,9 +283,8 @@ class PlateKernel:
         if centre.shape[-1] != self.plates.n_plates:
             raise TrialError(f"plate motion has {centre.shape[-1]} plates, the plate geometry "
                              f"{self.plates.n_plates}")
-        e_d, e_w, e_l = axes[:, 0], axes[:, 1], axes[:, 2]
+        e_l = axes[:, 2]
         v_d, v_w, v_l = (axes * velocity[:, None]).sum(axis=0)                  # v . e_d, e_w, e_l
-        a_d, a_w = (axes[:, :2] * acceleration[:, None]).sum(axis=0)            # a_c . e_d, e_w
         v_t = v_l * e_l
         v_n = velocity - v_t
 
@@ -307,8 +306,16 @@ class PlateKernel:
         minus = self._minus
         return {"normal": (minus["normal"] * np.hypot(self.a * v_w, self.b * v_d) * fraction) * v_n,
                 "tangential": (minus["tangential"] * np.abs(v_l) * fraction) * v_t,
-                "added_mass": (minus["added_mass"] * fraction) * ((self.b2 * a_d) * e_d + (self.a2 * a_w) * e_w),
+                "added_mass": self.added_mass(axes, acceleration, fraction),
                 "buoyancy": buoyancy}, fraction
+
+    def added_mass(self, axes, acceleration, fraction):
+        """The added-mass force of :meth:`components` alone, -Ca rho pi dl s (b^2 a_d e_d + a^2 a_w e_w) (3, ..., P),
+        for plate accelerations ``acceleration`` (3, ..., P), ``axes`` as there (only e_d, e_w are read) and
+        submerged fractions ``fraction`` (..., P)."""
+        e_d, e_w = axes[:, 0], axes[:, 1]
+        a_d, a_w = (axes[:, :2] * acceleration[:, None]).sum(axis=0)            # a . e_d, e_w
+        return (self._minus["added_mass"] * fraction) * ((self.b2 * a_d) * e_d + (self.a2 * a_w) * e_w)
 
 
 def plate_forces(plates: Plates, centre, e_depth, e_width, e_axis, velocity, acceleration, Cn=1.077, Ct=0.036,
